@@ -1,0 +1,122 @@
+"""The Typer application and its commands."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.table import Table
+
+from .. import __version__
+from ._common import command, out, print_json
+
+app = typer.Typer(
+    name="mocapdmp",
+    help="Learn compact generative models of human movement (DMPs, AE-DMPs) from ASF/AMC motion capture.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode="rich",
+)
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"mocapdmp {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Show the version and exit.")
+    ] = False,
+) -> None:
+    """mocapdmp: movement primitives from motion capture."""
+
+
+FpsOption = Annotated[
+    float,
+    typer.Option(
+        "--fps",
+        min=0.001,
+        help="Frame rate of the AMC files (they do not record it; CMU files are 120 fps).",
+    ),
+]
+ForceOption = Annotated[bool, typer.Option("--force", help="Overwrite existing outputs.")]
+
+
+@app.command("import-amc")
+@command
+def import_amc_cmd(
+    files: Annotated[list[Path], typer.Argument(help="AMC files.", show_default=False)],
+    asf: Annotated[Path, typer.Option("--asf", help="The skeleton (ASF) the AMC files use.")],
+    fps: FpsOption,
+    out_path: Annotated[Path, typer.Option("--out", help="Dataset file (HDF5) to create or add to.")],
+    label: Annotated[Optional[str], typer.Option("--label", help="Movement shown, e.g. walk or run.")] = None,
+    name: Annotated[
+        Optional[list[str]], typer.Option("--name", help="Motion name per file (default: the file stem).")
+    ] = None,
+    force: ForceOption = False,
+) -> None:
+    """Import AMC motion files into a dataset file."""
+    from ..services import import_amc
+
+    result = import_amc(files, asf=asf, fps=fps, out=out_path, label=label, names=name or None, force=force)
+    for n, frames in zip(result.names, result.frames):
+        out.print(f"imported {n}: {frames} frames at {result.fps:g} fps")
+    out.print(f"wrote {result.path}")
+
+
+@app.command("info")
+@command
+def info_cmd(
+    file: Annotated[Path, typer.Argument(help="A mocapdmp HDF5 file.")],
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Show the motions, frames, fps, labels and channels of a file."""
+    from ..services import dataset_info
+
+    info = dataset_info(file)
+    if json_out:
+        print_json(info)
+        return
+    skel = info["skeleton"]
+    assert isinstance(skel, dict)
+    out.print(
+        f"{file}: {info['format']} (schema {info['schema_version']}, {info['created_by']}), "
+        f"skeleton {skel['name']!r} with {skel['bones']} bones, {skel['channels']} channels"
+    )
+    table = Table("motion", "frames", "fps", "seconds", "label", "channels", "source")
+    for m in info["motions"]:  # type: ignore[attr-defined]
+        table.add_row(
+            m["name"], str(m["frames"]), f"{m['fps']:g}", f"{m['seconds']:.2f}", m["label"] or "",
+            str(m["channels"]), m["source"] or "",
+        )
+    out.print(table)
+
+
+@app.command("export-amc")
+@command
+def export_amc_cmd(
+    file: Annotated[Path, typer.Argument(help="A mocapdmp HDF5 file that holds motions.")],
+    out_path: Annotated[Path, typer.Option("--out", help="AMC file to write.")],
+    motion: Annotated[
+        Optional[str], typer.Option("--motion", help="Motion name (may be left out if the file holds one).")
+    ] = None,
+    asf_out: Annotated[Optional[Path], typer.Option("--asf-out", help="Also write the skeleton's ASF here.")] = None,
+    force: ForceOption = False,
+) -> None:
+    """Write a motion as a viewer-ready AMC file (and its ASF)."""
+    from ..services import export_amc
+
+    result = export_amc(file, motion=motion, out=out_path, asf_out=asf_out, force=force)
+    out.print(f"wrote {result.amc} ({result.frames} frames, {result.fps:g} fps)")
+    if result.asf is not None:
+        out.print(f"wrote {result.asf}")
+
+
+def main() -> None:
+    """Entry point of the ``mocapdmp`` console script."""
+    app()

@@ -1,0 +1,50 @@
+"""Domain types and their operations: skeletons, motions, channel selection, errors.
+
+This package imports numpy and scipy only, so reading a file starts fast.
+"""
+
+from .channels import GROUPS, NEAR_CONSTANT_STD, joint_channels, resolve_channels
+from .errors import (
+    ConfigError,
+    DataError,
+    DownloadError,
+    FileFormatError,
+    Interrupted,
+    MocapDmpError,
+    OutputExistsError,
+    ParseError,
+    SchemaVersionError,
+    SkeletonMismatchError,
+    UnknownNameError,
+)
+from .dataset import Dataset, check_motion_name
+from .motion import Motion, resample_values, stack_channels, unwrap_angles
+from .skeleton import Bone, Root, Skeleton, Units
+
+__all__ = [
+    "GROUPS",
+    "NEAR_CONSTANT_STD",
+    "Bone",
+    "ConfigError",
+    "DataError",
+    "Dataset",
+    "check_motion_name",
+    "DownloadError",
+    "FileFormatError",
+    "Interrupted",
+    "MocapDmpError",
+    "Motion",
+    "OutputExistsError",
+    "ParseError",
+    "Root",
+    "SchemaVersionError",
+    "Skeleton",
+    "SkeletonMismatchError",
+    "UnknownNameError",
+    "Units",
+    "joint_channels",
+    "resample_values",
+    "resolve_channels",
+    "stack_channels",
+    "unwrap_angles",
+]

@@ -1,0 +1,171 @@
+"""Dataset services: import AMC files, describe a file, export a motion as AMC."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+
+from ..core.dataset import Dataset
+from ..core.errors import ConfigError, DataError
+from ..core.motion import Motion
+from ..io import add_motions, read_amc, read_asf, read_dataset, read_file_info, write_amc
+from ..io.amc import format_amc
+from ..io.asf import asf_bytes
+from ..io.atomic import atomic_path, check_writable
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """What :func:`import_amc` added."""
+
+    path: Path
+    names: tuple[str, ...]
+    frames: tuple[int, ...]
+    fps: float
+
+
+def import_amc(
+    files: Sequence[str | PathLike[str]],
+    *,
+    asf: str | PathLike[str],
+    fps: float,
+    out: str | PathLike[str],
+    label: str | None = None,
+    names: Sequence[str] | None = None,
+    force: bool = False,
+) -> ImportResult:
+    """Read AMC files on an ASF skeleton and add them to a dataset file.
+
+    Parameters
+    ----------
+    files
+        AMC files.
+    asf
+        Their skeleton.
+    fps
+        Their frame rate (AMC files do not record it).
+    out
+        The dataset file; created if missing, added to otherwise.
+    label
+        The movement they show (``walk``), stored with each motion.
+    names
+        Motion names, one per file; default each file's stem.
+    force
+        Replace motions of the same name already in ``out``.
+    """
+    if not files:
+        raise ConfigError("no AMC files given")
+    if names is not None and len(names) != len(files):
+        raise ConfigError(f"{len(names)} names for {len(files)} files: give one --name per file")
+    skeleton = read_asf(asf)
+    motions = []
+    for i, path in enumerate(files):
+        name = names[i] if names is not None else None
+        motions.append(read_amc(path, skeleton, fps=fps, name=name, label=label))
+    add_motions(out, motions, force=force)
+    return ImportResult(
+        path=Path(out),
+        names=tuple(m.name for m in motions),
+        frames=tuple(m.n_frames for m in motions),
+        fps=float(fps),
+    )
+
+
+def dataset_info(path: str | PathLike[str]) -> dict[str, object]:
+    """A JSON-ready description of a mocapdmp HDF5 file and its motions."""
+    header = read_file_info(path)
+    dataset = read_dataset(path)
+    return {
+        "path": str(path),
+        **header,
+        "skeleton": {
+            "name": dataset.skeleton.name,
+            "bones": len(dataset.skeleton.bones),
+            "channels": len(dataset.skeleton.channels),
+            "angle_unit": dataset.skeleton.units.angle,
+            "length_unit": dataset.skeleton.units.length,
+        },
+        "motions": [
+            {
+                "name": m.name,
+                "frames": m.n_frames,
+                "fps": m.fps,
+                "seconds": round(m.duration, 6),
+                "label": m.label,
+                "channels": m.n_channels,
+                "complete": m.is_complete,
+                "source": m.source,
+            }
+            for m in dataset.motions
+        ],
+        "labels": list(dataset.labels),
+        "channels": list(dataset.skeleton.channels),
+    }
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`export_amc` wrote."""
+
+    amc: Path
+    asf: Path | None
+    frames: int
+    fps: float
+
+
+def export_amc(
+    path: str | PathLike[str],
+    *,
+    motion: str | None,
+    out: str | PathLike[str],
+    asf_out: str | PathLike[str] | None = None,
+    force: bool = False,
+) -> ExportResult:
+    """Write one motion of a mocapdmp HDF5 file as a viewer-ready AMC file.
+
+    Parameters
+    ----------
+    path
+        Any mocapdmp HDF5 file that holds motions.
+    motion
+        The motion's name; may be left out when the file holds one.
+    out
+        The AMC file to write.
+    asf_out
+        Also write the skeleton's ASF (byte for byte the imported one) here.
+    force
+        Overwrite existing output files.
+    """
+    dataset = read_dataset(path)
+    m = pick_motion(dataset, motion, path)
+    amc_path = Path(out)
+    asf_path = None if asf_out is None else Path(asf_out)
+    # check every output before writing any, so an error leaves nothing half done
+    check_writable(amc_path, force=force)
+    if asf_path is not None:
+        check_writable(asf_path, force=force)
+        if asf_path.resolve() == amc_path.resolve():
+            raise ConfigError("--asf-out and --out name the same file")
+    text = format_amc(m).encode("ascii")
+    with atomic_path(amc_path, force=force) as tmp_amc:
+        tmp_amc.write_bytes(text)
+        if asf_path is not None:
+            with atomic_path(asf_path, force=force) as tmp_asf:
+                tmp_asf.write_bytes(asf_bytes(dataset.skeleton))
+    return ExportResult(amc=amc_path, asf=asf_path, frames=m.n_frames, fps=m.fps)
+
+
+def pick_motion(dataset: Dataset, name: str | None, path: str | PathLike[str]) -> Motion:
+    """The named motion, or the only one; a clear error otherwise."""
+    if name is not None:
+        return dataset.motion(name)
+    if len(dataset) == 1:
+        return dataset.motions[0]
+    if not dataset.motions:
+        raise DataError("holds no motions", path=path)
+    raise ConfigError(f"{path} holds {len(dataset)} motions; choose one with --motion ({', '.join(dataset.names)})")
+
+
+__all__ = ["ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc", "pick_motion", "write_amc"]
