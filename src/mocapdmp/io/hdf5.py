@@ -165,7 +165,8 @@ def read_skeleton(f: h5py.File, path: Path) -> Skeleton:
 def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
     """Store one motion under ``/<group>/<name>``."""
     check_motion_name(motion.name)
-    g = f.require_group(group).create_group(motion.name)
+    parent = f[group] if group in f else f.create_group(group, track_order=True)
+    g = parent.create_group(motion.name)
     n_frames, n_channels = motion.values.shape
     g.create_dataset(
         "values",
@@ -249,7 +250,7 @@ def write_dataset(path: str | PathLike[str], dataset: Dataset, *, force: bool = 
         with h5py.File(tmp, "w") as f:
             write_header(f, DATASET_FORMAT, DATASET_SCHEMA)
             write_skeleton(f, dataset.skeleton)
-            f.create_group("motions")
+            f.create_group("motions", track_order=True)
             for m in dataset.motions:
                 write_motion(f, m)
     return p

@@ -1,0 +1,1 @@
+"""Dynamic movement primitives in numpy (filled by the DMP work)."""

@@ -1,0 +1,1 @@
+"""Torch modules for the neural models (filled by the AE-DMP work)."""

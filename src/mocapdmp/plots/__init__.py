@@ -1,0 +1,1 @@
+"""Figures: functions that draw on matplotlib Axes; matplotlib is imported lazily."""

@@ -1,0 +1,81 @@
+"""Shared fixtures: the tiny hand-written files and the real CMU subject-35 data.
+
+The CMU data is read from ``../shared/data/cmu35`` beside the repository
+(or from ``$MOCAPDMP_CMU35``); it is never copied into the repository. If it
+is missing, every test that needs it fails with a clear message: it is not
+skipped.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
+
+
+def _cmu35_dir() -> Path:
+    env = os.environ.get("MOCAPDMP_CMU35")
+    return Path(env) if env else ROOT.parent / "shared" / "data" / "cmu35"
+
+
+@pytest.fixture(scope="session")
+def cmu35() -> Path:
+    """The folder of CMU subject-35 files (35.asf, 35_01.amc, 30fps/)."""
+    path = _cmu35_dir()
+    needed = [path / "35.asf", path / "35_01.amc", path / "30fps"]
+    missing = [str(p) for p in needed if not p.exists()]
+    if missing:
+        pytest.fail(
+            f"the CMU subject-35 test data is missing ({', '.join(missing)}); "
+            "the suite expects ../shared/data/cmu35 beside the repository "
+            "(or set MOCAPDMP_CMU35 to its folder)",
+            pytrace=False,
+        )
+    return path
+
+
+@pytest.fixture(scope="session")
+def cmu35_skeleton(cmu35: Path):  # type: ignore[no-untyped-def]
+    from mocapdmp.io import read_asf
+
+    return read_asf(cmu35 / "35.asf")
+
+
+@pytest.fixture(scope="session")
+def walk_120(cmu35: Path, cmu35_skeleton):  # type: ignore[no-untyped-def]
+    """35_01 at 120 fps, 358 frames, label walk."""
+    from mocapdmp.io import read_amc
+
+    return read_amc(cmu35 / "35_01.amc", cmu35_skeleton, fps=120, label="walk")
+
+
+@pytest.fixture(scope="session")
+def cmu35_30fps(cmu35: Path, cmu35_skeleton):  # type: ignore[no-untyped-def]
+    """All 31 trials at 30 fps, labelled walk or run, by trial number."""
+    from mocapdmp.io import read_amc
+
+    out = {}
+    for n in WALK_TRIALS + RUN_TRIALS:
+        label = "walk" if n in WALK_TRIALS else "run"
+        out[n] = read_amc(cmu35 / "30fps" / f"35_{n:02d}.amc", cmu35_skeleton, fps=30, label=label)
+    return out
+
+
+@pytest.fixture()
+def tiny_asf() -> Path:
+    return DATA / "tiny.asf"
+
+
+@pytest.fixture()
+def tiny_amc() -> Path:
+    return DATA / "tiny.amc"
+
+
+@pytest.fixture()
+def tiny_skeleton(tiny_asf: Path):  # type: ignore[no-untyped-def]
+    from mocapdmp.io import read_asf
+
+    return read_asf(tiny_asf)
