@@ -120,3 +120,6 @@ def export_amc_cmd(
 def main() -> None:
     """Entry point of the ``mocapdmp`` console script."""
     app()
+
+
+from . import models_cmds  # noqa: E402,F401  (registers the model commands)

@@ -17,6 +17,7 @@ from .errors import (
     SkeletonMismatchError,
     UnknownNameError,
 )
+from .checkpoint import Checkpoint, MovementState
 from .dataset import Dataset, check_motion_name
 from .motion import Motion, resample_values, stack_channels, unwrap_angles
 from .skeleton import Bone, Root, Skeleton, Units
@@ -25,6 +26,8 @@ __all__ = [
     "GROUPS",
     "NEAR_CONSTANT_STD",
     "Bone",
+    "Checkpoint",
+    "MovementState",
     "ConfigError",
     "DataError",
     "Dataset",

@@ -1,1 +1,68 @@
-"""Dynamic movement primitives in numpy (filled by the DMP work)."""
+r"""Dynamic movement primitives in numpy: the reference implementation.
+
+Notation (used throughout mocapdmp)
+-----------------------------------
+y, yd, ydd : position, velocity, acceleration of one channel (degrees, /s, /s^2)
+g          : goal (discrete DMP: the demonstration's last frame) or anchor (rhythmic)
+y0, yd0    : start state (the demonstration is already moving at its first frame)
+tau        : temporal scaling (tau = 2 runs twice as slow)
+s          : phase of the canonical system, ``tau sd = -alpha_s s``, s0 = 1
+phi        : phase of the rhythmic oscillator, ``tau phid = 1``
+psi_i, w_i : basis functions and their weights
+f(s)       : forcing term ``sum_i psi_i(s) w_i / sum_i psi_i(s)``
+             (optionally times ``s (g - y0)``, Ijspeert et al. 2013)
+
+Transformation system::
+
+    tau^2 ydd = alpha (beta (g - y) - tau yd) + f(s),   alpha = 10, beta = alpha / 4
+
+Everything numeric is a pure function (:mod:`.basis`, :mod:`.fit`,
+:mod:`.system`); :class:`DiscreteDMP` and :class:`RhythmicDMP` only hold
+parameters and call them. Arrays are ``(T, C)`` (frames, channels) or
+``(D, T, C)`` for several demonstrations; learned attributes end in ``_``.
+"""
+
+from .basis import (
+    WIDTH_RULES,
+    canonical_phase,
+    gaussian_basis,
+    gaussian_centres,
+    gaussian_widths,
+    von_mises_basis,
+    von_mises_centres,
+    von_mises_width,
+)
+from .discrete import DiscreteDMP
+from .fit import DEFAULT_REGULARIZATION, FITS, FitProblem, derivatives, fit_weights, ridge_solve, target_force
+from .rhythmic import RhythmicDMP, estimate_period
+from .state import dmp_from_state, dmp_state
+from .system import RolloutOperator, drive, rollout_loop, rollout_matrix, rollout_operator, transition
+
+__all__ = [
+    "DEFAULT_REGULARIZATION",
+    "FITS",
+    "WIDTH_RULES",
+    "DiscreteDMP",
+    "FitProblem",
+    "RhythmicDMP",
+    "RolloutOperator",
+    "canonical_phase",
+    "derivatives",
+    "dmp_from_state",
+    "dmp_state",
+    "drive",
+    "estimate_period",
+    "fit_weights",
+    "gaussian_basis",
+    "gaussian_centres",
+    "gaussian_widths",
+    "ridge_solve",
+    "rollout_loop",
+    "rollout_matrix",
+    "rollout_operator",
+    "target_force",
+    "transition",
+    "von_mises_basis",
+    "von_mises_centres",
+    "von_mises_width",
+]

@@ -25,6 +25,7 @@ __all__ = [
     "write_asf",
 ]
 
+from .checkpoint import CHECKPOINT_FORMAT, CHECKPOINT_SCHEMA, read_checkpoint, write_checkpoint
 from .hdf5 import DATASET_FORMAT, DATASET_SCHEMA, add_motions, read_dataset, read_file_info, write_dataset
 
-__all__ += ["DATASET_FORMAT", "DATASET_SCHEMA", "add_motions", "read_dataset", "read_file_info", "write_dataset"]
+__all__ += ["CHECKPOINT_FORMAT", "CHECKPOINT_SCHEMA", "read_checkpoint", "write_checkpoint", "DATASET_FORMAT", "DATASET_SCHEMA", "add_motions", "read_dataset", "read_file_info", "write_dataset"]

@@ -5,5 +5,38 @@ operations report progress through a callback.
 """
 
 from .dataset import ExportResult, ImportResult, dataset_info, export_amc, import_amc
+from .inputs import load_motion, load_motions
+from .models import (
+    Evaluation,
+    GenerateResult,
+    MotionScore,
+    TrainResult,
+    evaluate,
+    generate_to_file,
+    load_model,
+    save_model,
+    train,
+    train_to_file,
+)
+from .outputs import write_motion_output
 
-__all__ = ["ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc"]
+__all__ = [
+    "Evaluation",
+    "ExportResult",
+    "GenerateResult",
+    "ImportResult",
+    "MotionScore",
+    "TrainResult",
+    "dataset_info",
+    "evaluate",
+    "export_amc",
+    "generate_to_file",
+    "import_amc",
+    "load_model",
+    "load_motion",
+    "load_motions",
+    "save_model",
+    "train",
+    "train_to_file",
+    "write_motion_output",
+]

@@ -1,0 +1,85 @@
+"""A trained model as data: what a checkpoint file holds.
+
+Models turn themselves into a :class:`Checkpoint` and back; only
+:mod:`mocapdmp.io.checkpoint` knows how it is laid out in HDF5. Everything
+is arrays, numbers, strings and a JSON-able config: no code, no pickle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import UnknownNameError
+from .skeleton import Skeleton
+
+Scalar = int | float | str | bool
+
+
+@dataclass(frozen=True)
+class MovementState:
+    """What a model learned about one movement (label).
+
+    Attributes
+    ----------
+    label : str
+    arrays : dict of str to ndarray
+        E.g. ``weights`` (n_bases, n_dims), ``goal``, ``y0``, ``yd0`` (n_dims,),
+        ``fill`` (values of the non-modelled channels).
+    attrs : dict of str to scalar
+        E.g. ``n_frames``, ``dt``, ``period``, ``n_demos``.
+    """
+
+    label: str
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    attrs: dict[str, Scalar] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """Everything needed to rebuild a trained model.
+
+    Attributes
+    ----------
+    kind : str
+        The model's registry name (``dmp``, ``aedmp``, ...).
+    config : dict
+        The training configuration (JSON-able).
+    skeleton : Skeleton
+    channels : tuple of str
+        The modelled channels.
+    fill_channels : tuple of str
+        The other channels of the skeleton, filled from ``fill`` on output.
+    fps : float
+        The frame rate the model works at.
+    params : dict of str to ndarray
+        Network weights (one array per parameter) and other learned arrays.
+    movements : tuple of MovementState
+    normaliser : dict of str to ndarray
+        ``mean`` and ``std`` of the modelled channels, if the model normalises.
+    history : dict of str to ndarray
+        Loss components per training step.
+    """
+
+    kind: str
+    config: dict[str, Any]
+    skeleton: Skeleton
+    channels: tuple[str, ...]
+    fill_channels: tuple[str, ...]
+    fps: float
+    params: dict[str, np.ndarray] = field(default_factory=dict)
+    movements: tuple[MovementState, ...] = ()
+    normaliser: dict[str, np.ndarray] = field(default_factory=dict)
+    history: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(m.label for m in self.movements)
+
+    def movement(self, label: str) -> MovementState:
+        for m in self.movements:
+            if m.label == label:
+                return m
+        raise UnknownNameError("movement", label, self.labels)

@@ -1,0 +1,102 @@
+"""Inputs as users give them: dataset files, ``FILE.h5:MOTION``, or AMC files with their ASF and fps."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from pathlib import Path
+
+from ..core.errors import ConfigError, MocapDmpError, UnknownNameError
+from ..core.motion import Motion
+from ..core.skeleton import Skeleton
+from ..io import read_amc, read_asf, read_dataset
+
+AMC_SUFFIXES = (".amc",)
+
+
+def split_motion_ref(text: str) -> tuple[Path, str | None]:
+    """``DATA.h5:MOTION`` to ``(DATA.h5, MOTION)``; a plain path to ``(path, None)``."""
+    path = Path(text)
+    if path.exists() or ":" not in text:
+        return path, None
+    file, _, name = text.rpartition(":")
+    if not file:
+        return path, None
+    return Path(file), (name or None)
+
+
+def is_amc(path: str | PathLike[str]) -> bool:
+    return Path(path).suffix.lower() in AMC_SUFFIXES
+
+
+def load_motions(
+    inputs: Sequence[str | PathLike[str]],
+    *,
+    asf: str | PathLike[str] | None = None,
+    fps: float | None = None,
+    label: str | None = None,
+    motions: Sequence[str] = (),
+    select_label: str | None = None,
+) -> tuple[Motion, ...]:
+    """Read motions from dataset files, ``FILE.h5:MOTION`` references and AMC files.
+
+    Parameters
+    ----------
+    inputs
+        Paths. AMC files need ``asf`` and ``fps`` (and take ``label``).
+    motions
+        Keep only motions with these names.
+    select_label
+        Keep only motions with this label.
+    """
+    if not inputs:
+        raise ConfigError("no input given")
+    skeleton: Skeleton | None = None
+    out: list[Motion] = []
+    for item in inputs:
+        text = str(item)
+        if is_amc(text):
+            if asf is None or fps is None:
+                raise ConfigError(f"{text}: an AMC input needs --asf SKELETON.asf and --fps N (AMC files do not record their frame rate)")
+            if skeleton is None:
+                skeleton = read_asf(asf)
+            out.append(read_amc(text, skeleton, fps=fps, label=label))
+            continue
+        path, name = split_motion_ref(text)
+        dataset = read_dataset(path)
+        if name is not None:
+            out.append(dataset.motion(name))
+        else:
+            out.extend(dataset.motions)
+    if motions:
+        by_name = {m.name: m for m in out}
+        missing = [n for n in motions if n not in by_name]
+        if missing:
+            raise UnknownNameError("motion", missing[0], by_name)
+        out = [by_name[n] for n in motions]
+    if select_label is not None:
+        chosen = [m for m in out if m.label == select_label]
+        if not chosen:
+            labels = sorted({m.label for m in out if m.label})
+            raise UnknownNameError("label", select_label, labels)
+        out = chosen
+    if not out:
+        raise MocapDmpError("the inputs hold no motions")
+    return tuple(out)
+
+
+def load_motion(
+    item: str | PathLike[str],
+    *,
+    asf: str | PathLike[str] | None = None,
+    fps: float | None = None,
+    label: str | None = None,
+    motion: str | None = None,
+) -> Motion:
+    """Exactly one motion: an AMC file, ``FILE.h5:MOTION``, or a file with one motion (or ``motion``)."""
+    found = load_motions([item], asf=asf, fps=fps, label=label, motions=[motion] if motion else ())
+    if len(found) != 1:
+        raise ConfigError(
+            f"{item} holds {len(found)} motions; name one as FILE.h5:MOTION ({', '.join(m.name for m in found)})"
+        )
+    return found[0]
