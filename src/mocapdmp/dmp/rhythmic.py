@@ -68,7 +68,38 @@ def estimate_period(y: np.ndarray, dt: float, *, min_period: float | None = None
     a, b, c = ac[k - 1], ac[k], ac[k + 1]
     denom = a - 2 * b + c
     offset = 0.5 * (a - c) / denom if denom != 0 else 0.0
-    return float((k + np.clip(offset, -0.5, 0.5)) * dt)
+    coarse = float((k + np.clip(offset, -0.5, 0.5)) * dt)
+    return _refine_period(x, dt, coarse)
+
+
+def _harmonic_residual(x: np.ndarray, dt: float, period: float, n_harmonics: int) -> float:
+    """Residual energy of the least-squares fit of ``x`` (D, T, C) by a Fourier series of ``period``."""
+    t = np.arange(x.shape[1]) * dt
+    w = 2.0 * np.pi / period
+    k = np.arange(1, n_harmonics + 1)
+    design = np.concatenate([np.ones((t.size, 1)), np.cos(np.outer(t, w * k)), np.sin(np.outer(t, w * k))], axis=1)
+    flat = np.moveaxis(x, 1, 0).reshape(t.size, -1)
+    coef, *_ = np.linalg.lstsq(design, flat, rcond=None)
+    return float(((flat - design @ coef) ** 2).sum())
+
+
+def _refine_period(x: np.ndarray, dt: float, coarse: float, n_harmonics: int = 6) -> float:
+    """Refine an autocorrelation estimate to the period whose harmonics explain ``x`` best.
+
+    The autocorrelation peak is biased by the signal's ends and the sampling
+    grid (about half a percent on a few cycles, which drifts a whole phase
+    over a long generation); a bounded 1-D search around it on the residual
+    of a harmonic fit removes that bias.
+    """
+    from scipy.optimize import minimize_scalar
+
+    res = minimize_scalar(
+        lambda p: _harmonic_residual(x, dt, p, n_harmonics),
+        bounds=(0.9 * coarse, 1.1 * coarse),
+        method="bounded",
+        options={"xatol": 1e-6 * coarse},
+    )
+    return float(res.x) if res.success else coarse
 
 
 @dataclass

@@ -228,15 +228,16 @@ class Model(ABC):
         No teacher forcing: the model gets only the start state and the goal.
         The motion is resampled to the movement's frame rate first if needed.
         """
+        model_values(motion.frames(0, 1), self.channels)  # the channels match, before anything else
         label = self.label_for(motion)
         mv = self.movement(label)
         notes = []
         if abs(motion.fps - mv.fps) > 1e-9 * mv.fps:
             notes.append(f"resampled {motion.name} from {motion.fps:g} to {mv.fps:g} fps")
             motion = motion.resample(fps=mv.fps)
-        if np.isnan(motion.select(self.channels).values).any():
-            raise DataError(f"motion {motion.name!r} has missing values; evaluate needs complete motions")
         truth = model_values(motion, self.channels)
+        if np.isnan(truth).any():
+            raise DataError(f"motion {motion.name!r} has missing values; evaluate needs complete motions")
         z, z0, zd0, z_goal = self.encode_state(truth, mv.dt)
         if goal == "own":
             g = z.mean(axis=0) if mv.rhythmic else z_goal

@@ -69,7 +69,8 @@ def model_values(motion: Motion, channels: Sequence[str]) -> np.ndarray:
     missing = [c for c in channels if c not in motion.channels]
     if missing:
         raise SkeletonMismatchError(
-            f"motion {motion.name!r} lacks {len(missing)} modelled channels (e.g. {', '.join(missing[:4])})"
+            f"motion {motion.name!r} lacks {len(missing)} of the {len(channels)} modelled channels "
+            f"(e.g. {', '.join(missing[:4])}): is it on the model's skeleton?"
         )
     values = motion.select(channels).values
     rot = np.array([c.split(".", 1)[1].lower() in ("rx", "ry", "rz") for c in channels])

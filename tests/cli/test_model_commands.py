@@ -1,0 +1,77 @@
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from mocapdmp.io import read_amc, read_asf
+
+from .helpers import run
+
+
+def test_train_evaluate_generate_from_amc(cmu35, tmp_path):
+    amc, asf = cmu35 / "35_01.amc", cmu35 / "35.asf"
+    model = tmp_path / "walk.h5"
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--out", model)
+    assert r.exit_code == 0, r.stderr
+    assert "50 channels" in r.stdout
+    r = run("evaluate", model, amc, "--asf", asf, "--fps", 120, "--json")
+    assert r.exit_code == 0, r.stderr
+    result = json.loads(r.stdout)
+    score = result["motions"]["35_01"]
+    assert set(score) >= {"rmse_deg", "mean_rmse_deg", "max_rmse_deg", "frames"}
+    assert score["frames"] == 358 and len(score["rmse_deg"]) == 50
+    assert result["mean_rmse_deg"] == score["mean_rmse_deg"] < 0.8
+    human = run("evaluate", model, amc, "--asf", asf, "--fps", 120)
+    assert human.exit_code == 0 and "35_01" in human.stdout and "mean RMSE" in human.stdout
+
+    out = tmp_path / "slow.amc"
+    r = run("generate", model, "--tau", 2, "--out", out)
+    assert r.exit_code == 0, r.stderr
+    motion = read_amc(out, read_asf(asf), fps=120)
+    assert motion.n_frames == 715 and np.isfinite(motion.values).all()
+    # the generated file plays with the original skeleton and round-trips through a dataset
+    h5 = tmp_path / "gen.h5"
+    assert run("generate", model, "--frames", 100, "--out", h5).exit_code == 0
+    assert run("export-amc", h5, "--out", tmp_path / "again.amc").exit_code == 0
+
+
+def test_train_from_dataset_by_label(cmu35, tmp_path):
+    h5 = tmp_path / "d.h5"
+    walks = [cmu35 / "30fps" / f"35_0{n}.amc" for n in (1, 2, 3)]
+    runs = [cmu35 / "30fps" / f"35_{n}.amc" for n in (17, 19)]
+    run("import-amc", *walks, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "walk", "--out", h5)
+    run("import-amc", *runs, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "run", "--out", h5)
+    model = tmp_path / "m.h5"
+    r = run("train", h5, "--label", "run", "--basis", 10, "--fit", "ridge", "--out", model)
+    assert r.exit_code == 0, r.stderr
+    assert "run (2 demos" in r.stdout
+    r = run("train", h5, "--motions", "35_01,35_02", "--rhythmic", "--basis", 10, "--out", tmp_path / "r.h5")
+    assert r.exit_code == 0, r.stderr
+    r = run("generate", tmp_path / "r.h5", "--cycles", 3, "--out", tmp_path / "r.amc")
+    assert r.exit_code == 0, r.stderr
+
+
+def test_bad_model_inputs(cmu35, tiny_asf, tiny_amc, tmp_path):
+    amc, asf = cmu35 / "35_01.amc", cmu35 / "35.asf"
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "magic", "--out", tmp_path / "m.h5")
+    assert r.exit_code == 1 and "unknown model 'magic'; valid: dmp" in r.stderr
+    r = run("train", amc, "--out", tmp_path / "m.h5")
+    assert r.exit_code == 1 and "needs --asf" in r.stderr
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--fit", "guess", "--out", tmp_path / "m.h5")
+    assert r.exit_code == 1 and "rollout, ridge, lwr" in r.stderr
+    assert not (tmp_path / "m.h5").exists()
+    model = tmp_path / "walk.h5"
+    run("train", amc, "--asf", asf, "--fps", 120, "--basis", 10, "--out", model)
+    before = model.read_bytes()
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--basis", 10, "--out", model)
+    assert r.exit_code == 1 and "--force" in r.stderr and model.read_bytes() == before
+    r = run("generate", model, "--movement", "run", "--out", tmp_path / "g.amc")
+    assert r.exit_code == 1 and "unknown movement 'run'" in r.stderr
+    r = run("generate", model, "--out", tmp_path / "g.txt")
+    assert r.exit_code == 1 and "expected a file ending in .amc" in r.stderr
+    r = run("evaluate", model, tiny_amc, "--asf", tiny_asf, "--fps", 120)
+    assert r.exit_code == 1 and "lacks" in r.stderr
+    r = run("generate", model, "--cycles", 2, "--out", tmp_path / "g.amc")
+    assert r.exit_code == 1 and "--rhythmic" in r.stderr
+    assert not (tmp_path / "g.amc").exists()
