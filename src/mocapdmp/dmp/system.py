@@ -152,6 +152,18 @@ def drive(goal: np.ndarray, force: np.ndarray, alpha: float, beta: float) -> np.
     return alpha * beta * goal + force
 
 
+def apply_in_time(M: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``M @ x`` along the time axis of ``x`` (..., T, C), as one matrix product.
+
+    Folding every batch dimension and channel into the columns of a single
+    (T, T) x (T, B*C) product is much faster than a batched product of small
+    (T, T) x (T, C) blocks.
+    """
+    T = x.shape[-2]
+    cols = np.moveaxis(x, -2, 0).reshape(T, -1)
+    return np.moveaxis((M @ cols).reshape((M.shape[0],) + x.shape[:-2] + x.shape[-1:]), 0, -2)
+
+
 def rollout_matrix(
     y0: np.ndarray,
     yd0: np.ndarray,
@@ -185,10 +197,10 @@ def rollout_matrix(
     v = drive(goal, force, alpha, beta)
     y0 = np.asarray(y0, dtype=np.float64)[..., None, :]
     yd0 = np.asarray(yd0, dtype=np.float64)[..., None, :]
-    y = op.P[:, 0, None] * y0 + op.P[:, 1, None] * yd0 + op.R @ v
+    y = op.P[:, 0, None] * y0 + op.P[:, 1, None] * yd0 + apply_in_time(op.R, v)
     if not velocity:
         return y
-    yd = op.Pd[:, 0, None] * y0 + op.Pd[:, 1, None] * yd0 + op.Rd @ v
+    yd = op.Pd[:, 0, None] * y0 + op.Pd[:, 1, None] * yd0 + apply_in_time(op.Rd, v)
     return y, yd
 
 

@@ -37,6 +37,13 @@ def drive(goal: torch.Tensor, force: torch.Tensor, alpha: float, beta: float) ->
     return alpha * beta * goal + force
 
 
+def apply_in_time(M: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """``M @ x`` along the time axis of ``x`` (..., T, C) as one (T, T) x (T, B*C) product."""
+    T = x.shape[-2]
+    cols = x.movedim(-2, 0).reshape(T, -1)
+    return (M @ cols).reshape((M.shape[0],) + tuple(x.shape[:-2]) + (x.shape[-1],)).movedim(0, -2)
+
+
 def rollout_matrix(
     y0: torch.Tensor,
     yd0: torch.Tensor,
@@ -64,10 +71,10 @@ def rollout_matrix(
     T = force.shape[-2]
     P, R, Pd, Rd = operator(T, dt, alpha, beta, tau, dtype=force.dtype, device=force.device)
     v = drive(goal, force, alpha, beta)
-    y = P[:, 0, None] * y0.unsqueeze(-2) + P[:, 1, None] * yd0.unsqueeze(-2) + R @ v
+    y = P[:, 0, None] * y0.unsqueeze(-2) + P[:, 1, None] * yd0.unsqueeze(-2) + apply_in_time(R, v)
     if not velocity:
         return y
-    yd = Pd[:, 0, None] * y0.unsqueeze(-2) + Pd[:, 1, None] * yd0.unsqueeze(-2) + Rd @ v
+    yd = Pd[:, 0, None] * y0.unsqueeze(-2) + Pd[:, 1, None] * yd0.unsqueeze(-2) + apply_in_time(Rd, v)
     return y, yd
 
 
