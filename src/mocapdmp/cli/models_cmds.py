@@ -31,12 +31,24 @@ def show_notes(notes: tuple[str, ...] | list[str]) -> None:
         err.print(f"note: {note}", style="yellow", markup=False)
 
 
+def parse_layers(text: str | None) -> tuple[int, ...] | None:
+    if text is None:
+        return None
+    try:
+        sizes = tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise typer.BadParameter(f"--layers: expected sizes like 60,42,25,5, got {text!r}") from None
+    if not sizes:
+        raise typer.BadParameter("--layers: expected at least one size")
+    return sizes
+
+
 @app.command("train")
 @command
 def train_cmd(
     inputs: InputsArg,
     out_path: Annotated[Path, typer.Option("--out", help="Checkpoint file (HDF5) to write.")],
-    model: Annotated[str, typer.Option("--model", help="Model kind: dmp.")] = "dmp",
+    model: Annotated[str, typer.Option("--model", help="aedmp, aedmp-observer, ae, pca-dmp or dmp.")] = "aedmp",
     motions: Annotated[Optional[list[str]], typer.Option("--motions", help="Train on these motions (comma-separated).")] = None,
     label: Annotated[
         Optional[str], typer.Option("--label", help="Train on the motions with this label (AMC inputs: their label).")
@@ -50,25 +62,104 @@ def train_cmd(
     channels: Annotated[
         Optional[list[str]], typer.Option("--channels", help="Bones, channels or groups to model (default: the joint channels).")
     ] = None,
+    latent: Annotated[int, typer.Option("--latent", help="Latent size.")] = 5,
+    layers: Annotated[Optional[str], typer.Option("--layers", help="Encoder sizes ending in the latent size (default 60,42,25,LATENT).")] = None,
+    activation: Annotated[str, typer.Option("--activation", help="tanh, softsign or sin.")] = "tanh",
+    tied: Annotated[bool, typer.Option("--tied", help="Decoder weights are the encoder's, transposed.")] = False,
+    steps: Annotated[Optional[int], typer.Option("--steps", min=0, help="Training steps [default: 3000].")] = None,
+    lr: Annotated[float, typer.Option("--lr", help="Learning rate (Adadelta: the research used 0.1).")] = 1e-2,
+    lr_schedule: Annotated[str, typer.Option("--lr-schedule", help="cosine (decay to 1%) or constant.")] = "cosine",
+    optimizer: Annotated[str, typer.Option("--optimizer", help="adam or adadelta.")] = "adam",
+    batch_size: Annotated[Optional[int], typer.Option("--batch-size", min=1, help="Demonstrations per movement and step (default: all).")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed (repeatable runs on one machine).")] = 0,
+    device: Annotated[Optional[str], typer.Option("--device", help="cpu, cuda or auto [default: cpu].")] = None,
+    sparsity: Annotated[float, typer.Option("--sparsity", help="mu: L1 weight of the latent (sparse AE-DMP).")] = 0.0,
+    noise: Annotated[Optional[str], typer.Option("--noise", help="Denoising: masking, gaussian, salt-pepper or limbs.")] = None,
+    noise_level: Annotated[float, typer.Option("--noise-level", help="Probability (or std for gaussian).")] = 0.05,
+    noise_input: Annotated[str, typer.Option("--noise-input", help="indicator, inverted or research.")] = "indicator",
+    dmp_layer: Annotated[str, typer.Option("--dmp-layer", help="aedmp: rollout (free) or one-step.")] = "rollout",
+    dmp_weights: Annotated[str, typer.Option("--dmp-weights", help="closed-form or learned.")] = "closed-form",
+    force_weight: Annotated[float, typer.Option("--lambda", help="aedmp-observer: weight of the forcing-term error.")] = 1.0,
+    ae_weight: Annotated[float, typer.Option("--ae-weight", help="aedmp: weight of the plain reconstruction.")] = 0.1,
+    loss_space: Annotated[str, typer.Option("--loss-space", help="degrees or normalised.")] = "degrees",
+    resume: Annotated[Optional[Path], typer.Option("--resume", help="Continue training this checkpoint (--steps more).")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Train a model on motions and write its checkpoint."""
-    from ..models import TrainConfig
-    from ..services import load_motions, train_to_file
+    """Train a model on motions and write its checkpoint.
 
-    config = TrainConfig(
-        model=model, n_bases=basis, fit=fit, width=width, rhythmic=rhythmic, period=period, resample=resample,
-        channels=split_names(channels),
-    )  # fmt: skip
+    Ctrl-C stops training and still writes a valid checkpoint; continue it with --resume.
+    """
+    from ..models import TrainConfig
+    from ..services import load_model, load_motions, resume_config, train_to_file
+
+    previous = None
+    if resume is not None:
+        previous = load_model(resume)
+        config = resume_config(previous, steps=steps, device=device)
+    else:
+        config = TrainConfig(
+            model=model, n_bases=basis, fit=fit, width=width, rhythmic=rhythmic, period=period, resample=resample,
+            channels=split_names(channels), latent=latent, layers=parse_layers(layers), activation=activation,
+            tied=tied, steps=3000 if steps is None else steps, lr=lr, lr_schedule=lr_schedule, optimizer=optimizer,
+            batch_size=batch_size, seed=seed, device=device or "cpu", sparsity=sparsity, noise=noise,
+            noise_level=noise_level, noise_input=noise_input, dmp_layer=dmp_layer, dmp_weights=dmp_weights,
+            force_weight=force_weight, ae_weight=ae_weight, loss_space=loss_space,
+        )  # fmt: skip
     data = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motions), select_label=label)
-    result = train_to_file(data, config, out_path, force=force)
-    show_notes(result.notes)
+    with TrainingBar() as bar:
+        result = train_to_file(data, config, out_path, force=force, progress=bar, resume=previous)
     m = result.model
+    show_notes(m.notes)
     labels = ", ".join(f"{mv.label} ({len(mv.names)} demos, {mv.dmp.n_frames_} frames)" for mv in m.movements.values())
-    out.print(f"trained {m.kind} on {len(m.channels)} channels in {result.seconds:.2f} s: {labels}")
+    if result.interrupted:
+        err.print(
+            f"interrupted after {getattr(m, 'steps_done', 0)} steps; the checkpoint holds the model so far "
+            f"(continue with --resume {out_path})",
+            style="yellow",
+            markup=False,
+        )
+    out.print(f"trained {m.kind} on {len(m.channels)} channels in {result.seconds:.1f} s: {labels}")
+    if m.history.get("total") is not None and len(m.history["total"]):
+        last = {k: float(v[-1]) for k, v in m.history.items()}
+        out.print("final loss: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()))
     out.print(f"wrote {result.path}")
+    if result.interrupted:
+        raise typer.Exit(130)
+
+
+class TrainingBar:
+    """A rich progress bar with the loss components and an ETA, fed by training events."""
+
+    def __init__(self) -> None:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.progress = Progress(
+            TextColumn("training"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+            TextColumn("{task.fields[losses]}"), console=err, transient=True,
+        )  # fmt: skip
+        self.task = None
+        self.last = 0.0
+
+    def __enter__(self) -> TrainingBar:
+        self.progress.__enter__()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.progress.__exit__(*exc)  # type: ignore[arg-type]
+
+    def __call__(self, event) -> None:  # type: ignore[no-untyped-def]
+        import time
+
+        if self.task is None:
+            self.task = self.progress.add_task("train", total=event.total, completed=event.step - 1, losses="")
+        now = time.perf_counter()
+        if now - self.last < 0.1 and event.step < event.total:
+            return
+        self.last = now
+        losses = "  ".join(f"{k} {v:.3g}" for k, v in event.losses.items())
+        self.progress.update(self.task, completed=event.step, losses=losses)
 
 
 @app.command("evaluate")

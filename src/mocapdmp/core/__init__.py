@@ -20,6 +20,7 @@ from .errors import (
 from .checkpoint import Checkpoint, MovementState
 from .dataset import Dataset, check_motion_name
 from .motion import Motion, resample_values, stack_channels, unwrap_angles
+from .progress import Progress, TrainStep, no_progress
 from .skeleton import Bone, Root, Skeleton, Units
 
 __all__ = [
@@ -39,7 +40,10 @@ __all__ = [
     "Motion",
     "OutputExistsError",
     "ParseError",
+    "Progress",
     "Root",
+    "TrainStep",
+    "no_progress",
     "SchemaVersionError",
     "Skeleton",
     "SkeletonMismatchError",

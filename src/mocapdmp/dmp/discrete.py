@@ -97,6 +97,26 @@ class DiscreteDMP:
     def _basis(self, s: np.ndarray, normalise: bool = True) -> np.ndarray:
         return gaussian_basis(s, self.centres_, self.widths_, normalise=normalise)
 
+    def setup(self, n_frames: int, dt: float) -> np.ndarray:
+        """Fix the time grid and the bases for demonstrations of ``n_frames`` at ``dt``.
+
+        Returns the normalised basis at every frame, shape (n_frames, n_bases)
+        (what a DMP layer over these demonstrations uses).
+        """
+        if dt <= 0:
+            raise ConfigError(f"dt must be positive, got {dt!r}")
+        if n_frames < 3:
+            raise ConfigError(f"a demonstration needs at least 3 frames, got {n_frames}")
+        self.dt_, self.n_frames_ = float(dt), int(n_frames)
+        self.centres_ = gaussian_centres(self.n_bases, (n_frames - 1) * dt, alpha_s=self.alpha_s)
+        self.widths_ = gaussian_widths(self.centres_, self.width)
+        return self._basis(canonical_phase(n_frames, dt, alpha_s=self.alpha_s))
+
+    @property
+    def system(self) -> dict[str, float | str]:
+        """The settings a DMP layer needs: dt, alpha, beta, tau and the goal rule."""
+        return {"dt": self.dt_, "alpha": self.alpha, "beta": self.beta_, "tau": 1.0, "goal": "last"}
+
     def fit_demos(self, y: np.ndarray, dt: float) -> DiscreteDMP:
         """Fit to one or several demonstrations of equal length.
 
@@ -108,12 +128,7 @@ class DiscreteDMP:
         """
         demos = as_demos(y)
         D, T, C = demos.shape
-        if dt <= 0:
-            raise ConfigError(f"dt must be positive, got {dt!r}")
-        self.dt_, self.n_frames_ = float(dt), int(T)
-        duration = (T - 1) * dt
-        self.centres_ = gaussian_centres(self.n_bases, duration, alpha_s=self.alpha_s)
-        self.widths_ = gaussian_widths(self.centres_, self.width)
+        self.setup(T, dt)
         s = canonical_phase(T, dt, alpha_s=self.alpha_s)
         goal = demos[:, -1, :]
         xi = None

@@ -171,6 +171,29 @@ class RhythmicDMP:
     def _basis(self, phi: np.ndarray, normalise: bool = True) -> np.ndarray:
         return von_mises_basis(phi, self.centres_, self.h_, normalise=normalise)
 
+    def setup(self, n_frames: int, dt: float, demos: np.ndarray | None = None) -> np.ndarray:
+        """Fix the period (given, or estimated from ``demos``), the grid and the bases.
+
+        Returns the normalised basis at every frame, shape (n_frames, n_bases).
+        """
+        self.dt_, self.n_frames_ = float(dt), int(n_frames)
+        if self.period is not None:
+            self.period_ = float(self.period)
+        elif demos is not None:
+            self.period_ = estimate_period(demos, dt)
+        elif not self.period_:
+            raise ConfigError("a rhythmic DMP needs a period or demonstrations to estimate it from")
+        if self.period_ <= 0:
+            raise ConfigError(f"period must be positive, got {self.period_!r}")
+        self.centres_ = von_mises_centres(self.n_bases)
+        self.h_ = von_mises_width(self.n_bases, self.width)
+        return self._basis(self.phase(n_frames))
+
+    @property
+    def system(self) -> dict[str, float | str]:
+        """The settings a DMP layer needs: dt, alpha, beta, tau and the goal rule."""
+        return {"dt": self.dt_, "alpha": self.alpha, "beta": self.beta_, "tau": self.tau_, "goal": "mean"}
+
     def fit_demos(self, y: np.ndarray, dt: float) -> RhythmicDMP:
         """Fit to one or several demonstrations (each one or more cycles).
 
@@ -181,12 +204,8 @@ class RhythmicDMP:
         """
         demos = as_demos(y)
         D, T, C = demos.shape
-        self.dt_, self.n_frames_ = float(dt), int(T)
-        self.period_ = float(self.period) if self.period is not None else estimate_period(demos, dt)
-        if self.period_ <= 0:
-            raise ConfigError(f"period must be positive, got {self.period_!r}")
-        self.centres_ = von_mises_centres(self.n_bases)
-        self.h_ = von_mises_width(self.n_bases, self.width)
+        if not (self.fitted or self.period_) or self.n_frames_ != T or self.dt_ != dt:
+            self.setup(T, dt, demos)
         anchor = demos.mean(axis=1)  # (D, C)
         phi = self.phase(T)
         problem = FitProblem(

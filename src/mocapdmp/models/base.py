@@ -75,6 +75,7 @@ class Model(ABC):
     fps: float
     movements: dict[str, Movement] = field(default_factory=dict)
     history: dict[str, np.ndarray] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
     # --- the space the DMPs live in -----------------------------------------
     @abstractmethod
@@ -88,8 +89,10 @@ class Model(ABC):
     # --- training -------------------------------------------------------------
     @classmethod
     @abstractmethod
-    def train(cls, data: TrainingData, config: TrainConfig, progress: Any = None) -> Model:
-        """Fit a model to prepared training data."""
+    def train(
+        cls, data: TrainingData, config: TrainConfig, progress: Any = None, resume: Model | None = None
+    ) -> Model:
+        """Fit a model to prepared training data (``resume``: continue training that model)."""
 
     # --- checkpoints ------------------------------------------------------------
     def extra_params(self) -> dict[str, np.ndarray]:

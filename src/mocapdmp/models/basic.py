@@ -44,7 +44,9 @@ class BasicDMPModel(Model):
         return np.asarray(z, dtype=np.float64)
 
     @classmethod
-    def train(cls, data: TrainingData, config: TrainConfig, progress: Any = None) -> BasicDMPModel:
+    def train(
+        cls, data: TrainingData, config: TrainConfig, progress: Any = None, resume: Model | None = None
+    ) -> BasicDMPModel:
         movements = {lab.label: fit_movement(config, lab, lab.demos) for lab in data.labels}
         return cls(
             config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels,

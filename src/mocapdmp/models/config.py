@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from ..core.errors import ConfigError
@@ -23,9 +23,23 @@ class TrainConfig:
     ---
     n_bases, fit (rollout|ridge|lwr), width (spacing|research), rhythmic, period,
     alpha, scaled, regularization
+
+    Networks (``ae``, ``aedmp-observer``, ``aedmp``)
+    --------
+    latent, layers (encoder sizes ending in ``latent``; default 60,42,25,latent),
+    activation (tanh|softsign|sin), tied, steps, lr, lr_schedule (cosine|constant),
+    optimizer (adam|adadelta), batch_size (demonstrations per movement and step;
+    default all), seed, device (cpu|cuda|auto), loss_space (degrees: channels
+    weighted by their variance, as evaluation measures them; or normalised),
+    ae_weight (weight of the plain reconstruction beside the DMP's in ``aedmp``),
+    force_weight (lambda of ``aedmp-observer``), sparsity (mu, L1 of the latent),
+    dmp_layer (rollout|one-step), dmp_weights (closed-form|learned), noise
+    (masking|gaussian|salt-pepper|limbs), noise_level, noise_input (indicator:
+    a mask input beside the values; inverted: survivors scaled by 1/(1-p);
+    research: first-layer weights scaled by (1-p) at test time).
     """
 
-    model: str = "dmp"
+    model: str = "aedmp"
     channels: tuple[str, ...] = ()
     constant_threshold: float = 1e-3
     resample: int | None = None
@@ -37,7 +51,27 @@ class TrainConfig:
     alpha: float = 10.0
     scaled: bool = False
     regularization: float = 1e-6
-    extra: dict[str, Any] = field(default_factory=dict)
+    # networks
+    latent: int = 5
+    layers: tuple[int, ...] | None = None
+    activation: str = "tanh"
+    tied: bool = False
+    steps: int = 3000
+    lr: float = 1e-2
+    lr_schedule: str = "cosine"
+    optimizer: str = "adam"
+    batch_size: int | None = None
+    seed: int = 0
+    device: str = "cpu"
+    loss_space: str = "degrees"
+    ae_weight: float = 0.1
+    force_weight: float = 1.0
+    sparsity: float = 0.0
+    dmp_layer: str = "rollout"
+    dmp_weights: str = "closed-form"
+    noise: str | None = None
+    noise_level: float = 0.05
+    noise_input: str = "indicator"
 
     def __post_init__(self) -> None:
         if self.n_bases < 1:
@@ -49,10 +83,13 @@ class TrainConfig:
         if self.period is not None and self.period <= 0:
             raise ConfigError(f"--period must be positive, got {self.period}")
         object.__setattr__(self, "channels", tuple(self.channels))
+        if self.layers is not None:
+            object.__setattr__(self, "layers", tuple(int(n) for n in self.layers))
 
     def to_json(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         out["channels"] = list(self.channels)
+        out["layers"] = None if self.layers is None else list(self.layers)
         return out
 
     @classmethod

@@ -6,9 +6,11 @@ from ..core.checkpoint import Checkpoint
 from ..core.errors import UnknownNameError
 from .base import Model
 from .basic import BasicDMPModel
+from .neural import AEDMPModel, AEDMPObserverModel, AEModel
+from .pca import PCADMPModel
 
 MODELS: dict[str, type[Model]] = {
-    BasicDMPModel.kind: BasicDMPModel,
+    cls.kind: cls for cls in (AEDMPModel, AEDMPObserverModel, AEModel, PCADMPModel, BasicDMPModel)
 }
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+import time
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -10,8 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from ..core.dataset import Dataset
 from ..core.errors import ConfigError
 from ..core.motion import Motion
+from ..core.progress import Progress
 from ..io import read_checkpoint, write_checkpoint
 from ..io.atomic import check_writable
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
@@ -21,36 +24,80 @@ from ..models import Model, TrainConfig, model_class, model_from_checkpoint, pre
 class TrainResult:
     model: Model
     path: Path | None
-    notes: tuple[str, ...]
     seconds: float
-    interrupted: bool = False
+
+    @property
+    def interrupted(self) -> bool:
+        return bool(getattr(self.model, "interrupted", False))
 
 
-def train(motions: Sequence[Motion], config: TrainConfig, progress: Any = None) -> tuple[Model, tuple[str, ...]]:
-    """Train a model of kind ``config.model`` on motions; returns the model and notes on the data."""
-    cls = model_class(config.model)
-    data = prepare(motions, config)
-    return cls.train(data, config, progress), data.notes
+def train(
+    data: Dataset | Sequence[Motion],
+    config: TrainConfig,
+    progress: Progress | None = None,
+    resume: Model | None = None,
+) -> Model:
+    """Train a model of kind ``config.model`` on motions.
+
+    Parameters
+    ----------
+    data
+        A dataset or motions; motions with the same label are one movement.
+    config
+        Model kind and settings.
+    progress
+        Called with a :class:`mocapdmp.core.TrainStep` after each training
+        step; raising ``KeyboardInterrupt`` in it stops training as Ctrl-C
+        does (the model trained so far is returned, ``interrupted`` set).
+    resume
+        A model of the same kind to continue training (``config.steps`` more steps).
+
+    Returns
+    -------
+    Model
+        With ``notes`` on how the data was prepared (resampling).
+    """
+    motions = data.motions if isinstance(data, Dataset) else tuple(data)
+    if resume is not None:
+        config = config.replace(channels=resume.channels) if not config.channels else config
+    prepared = prepare(motions, config)
+    model = model_class(config.model).train(prepared, config, progress, resume)
+    model.notes = prepared.notes
+    return model
 
 
 def train_to_file(
-    motions: Sequence[Motion],
+    data: Dataset | Sequence[Motion],
     config: TrainConfig,
     out: str | PathLike[str],
     *,
     force: bool = False,
-    progress: Any = None,
+    progress: Progress | None = None,
+    resume: Model | None = None,
 ) -> TrainResult:
-    """Train and write the checkpoint atomically (checked writable before training starts)."""
-    import time
+    """Train and write the checkpoint atomically (checked writable before training starts).
 
+    Interrupted training (Ctrl-C) still writes a valid checkpoint of what was
+    trained, which ``resume`` continues.
+    """
     path = Path(out)
     check_writable(path, force=force)
     t = time.perf_counter()
-    model, notes = train(motions, config, progress)
+    model = train(data, config, progress, resume)
     seconds = time.perf_counter() - t
     write_checkpoint(path, model.to_checkpoint(), force=force)
-    return TrainResult(model=model, path=path, notes=notes, seconds=seconds, interrupted=bool(getattr(model, "interrupted", False)))
+    return TrainResult(model=model, path=path, seconds=seconds)
+
+
+def resume_config(model: Model, *, steps: int | None = None, device: str | None = None) -> TrainConfig:
+    """The configuration to continue training ``model``: its own, with new steps or device."""
+    config = model.config
+    changes: dict[str, Any] = {}
+    if steps is not None:
+        changes["steps"] = steps
+    if device is not None:
+        changes["device"] = device
+    return config.replace(**changes)
 
 
 def load_model(path: str | PathLike[str]) -> Model:

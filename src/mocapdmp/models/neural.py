@@ -1,0 +1,449 @@
+"""The autoencoder models: ``ae``, ``aedmp-observer`` and ``aedmp`` (AE-DMP).
+
+All three share one frame-wise autoencoder over the normalised joint
+channels and keep one DMP per movement in its latent space; they differ in
+what training optimises:
+
+``ae``
+    Reconstruction only; the latent DMPs are fitted afterwards.
+``aedmp-observer`` (the research's "non-integrated")
+    Reconstruction plus ``lambda`` times the forcing-term error of the
+    latent DMP (relative to the target force), so the latent trajectories
+    become easy for the DMP to represent.
+``aedmp`` (the research's "integrated", the default model)
+    The DMP is a layer between encoder and decoder: the decoder learns from
+    what the DMP produces (a free rollout by default, or the research's
+    one-step prediction), plus the plain reconstruction so that encoding a
+    frame stays meaningful.
+
+Every loss can add ``mu`` times the mean absolute latent value
+(``--sparsity``), and the encoder can be trained on corrupted inputs
+(``--noise``): the denoising variants.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from ..core.channels import GROUPS
+from ..core.checkpoint import Checkpoint
+from ..core.errors import ConfigError, DataError, UnknownNameError
+from ..core.progress import Progress, TrainStep, no_progress
+from ..dmp import RhythmicDMP
+from ..nn import Autoencoder, LatentDMP, corrupt, group_matrix
+from ..nn.noise import check_noise
+from .base import Model, Movement
+from .basic import make_dmp
+from .config import TrainConfig
+from .data import TrainingData
+
+OPTIMIZERS = ("adam", "adadelta")
+LR_SCHEDULES = ("cosine", "constant")
+NOISE_INPUTS = ("indicator", "inverted", "research")
+DEVICES = ("cpu", "cuda", "auto")
+
+
+def resolve_device(name: str) -> torch.device:
+    """``cpu``, ``cuda`` (an error if there is none) or ``auto``."""
+    if name not in DEVICES:
+        raise UnknownNameError("device", name, DEVICES)
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("--device cuda: no CUDA device is available to torch on this machine")
+    return torch.device(name)
+
+
+def check_config(config: TrainConfig, n_channels: int) -> None:
+    """Errors for neural settings that cannot work, before any training."""
+    layers = network_layers(config)
+    if layers[-1] != config.latent:
+        raise ConfigError(
+            f"--layers {','.join(map(str, layers))} must end in the latent size {config.latent} (--latent)"
+        )
+    if config.latent < 1:
+        raise ConfigError(f"--latent must be at least 1, got {config.latent}")
+    if config.optimizer not in OPTIMIZERS:
+        raise UnknownNameError("optimizer", config.optimizer, OPTIMIZERS)
+    if config.noise_input not in NOISE_INPUTS:
+        raise UnknownNameError("noise input", config.noise_input, NOISE_INPUTS)
+    check_noise(config.noise, config.noise_level)
+    from ..nn.autoencoder import get_activation
+
+    get_activation(config.activation)
+    if config.steps < 0:
+        raise ConfigError(f"--steps must be >= 0, got {config.steps}")
+    if config.lr <= 0:
+        raise ConfigError(f"--lr must be positive, got {config.lr}")
+    if config.sparsity < 0:
+        raise ConfigError(f"--sparsity must be >= 0, got {config.sparsity}")
+    if config.dmp_layer not in ("rollout", "one-step"):
+        raise UnknownNameError("DMP layer", config.dmp_layer, ("rollout", "one-step"))
+    if config.dmp_weights not in ("closed-form", "learned"):
+        raise UnknownNameError("DMP weights", config.dmp_weights, ("closed-form", "learned"))
+    if config.latent > n_channels:
+        raise ConfigError(f"--latent {config.latent} is larger than the {n_channels} modelled channels")
+
+
+def limb_groups(channels: tuple[str, ...], skeleton_bones: tuple[str, ...]) -> list[list[str]]:
+    """What ``--noise limbs`` drops: every bone with modelled channels, and every named group."""
+    out: list[list[str]] = []
+    for bone in skeleton_bones:
+        chans = [c for c in channels if c.split(".", 1)[0] == bone]
+        if chans:
+            out.append(chans)
+    for name in GROUPS:
+        chans = [c for c in channels if c.split(".", 1)[0] in GROUPS[name]]
+        if chans:
+            out.append(chans)
+    return out
+
+
+@dataclass
+class NeuralModel(Model):
+    """Base of the autoencoder models: the network, its normaliser, the training loop."""
+
+    kind: ClassVar[str] = ""
+    uses_layer: ClassVar[bool] = False
+    uses_force: ClassVar[bool] = False
+
+    network: Autoencoder | None = None
+    mean_: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    std_: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
+    layer_params: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    optimizer_state: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    interrupted: bool = False
+    steps_done: int = 0
+
+    # -- the latent space ----------------------------------------------------
+    def _net(self) -> Autoencoder:
+        assert self.network is not None
+        return self.network
+
+    def normalise(self, values: np.ndarray) -> np.ndarray:
+        return (np.asarray(values, dtype=np.float64) - self.mean_) / self.std_
+
+    def denormalise(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x, dtype=np.float64) * self.std_ + self.mean_
+
+    def _device(self) -> torch.device:
+        return next(self._net().parameters()).device
+
+    def encode(self, values: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """Latent codes (..., K) of channel values (..., C); ``mask`` 1 where observed.
+
+        Missing values (mask 0, or NaN) are given to the encoder as the
+        network was trained to see them: zero in normalised space, with the
+        indicator input off where the model has one.
+        """
+        x = self.normalise(values)
+        m = np.isfinite(x) if mask is None else (np.asarray(mask, dtype=bool) & np.isfinite(x))
+        x = np.where(m, x, 0.0)
+        net = self._net()
+        with torch.no_grad():
+            xt = torch.as_tensor(x, dtype=torch.float32, device=self._device())
+            mt = torch.as_tensor(m, dtype=torch.float32, device=self._device())
+            z = net.encode(xt, mt if (net.mask_input or not m.all()) else None)
+        return z.double().cpu().numpy()
+
+    def decode(self, z: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            zt = torch.as_tensor(np.asarray(z), dtype=torch.float32, device=self._device())
+            x = self._net().decode(zt).double().cpu().numpy()
+        return self.denormalise(x)
+
+    def reconstruct_values(self, values: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """Frame-wise autoencoder reconstruction (..., C), no DMP."""
+        return self.decode(self.encode(values, mask))
+
+    # -- checkpoints ----------------------------------------------------------
+    def extra_params(self) -> dict[str, np.ndarray]:
+        out = {f"network.{k}": v.detach().cpu().numpy() for k, v in self._net().state_dict().items()}
+        out.update({f"layer.{k}": v for k, v in self.layer_params.items()})
+        out.update({f"optimizer.{k}": v for k, v in self.optimizer_state.items()})
+        out["steps_done"] = np.array(self.steps_done)
+        return out
+
+    def extra_normaliser(self) -> dict[str, np.ndarray]:
+        return {"mean": self.mean_, "std": self.std_}
+
+    @classmethod
+    def _restore(cls, checkpoint: Checkpoint, base: dict[str, Any]) -> Model:
+        config: TrainConfig = base["config"]
+        net = build_network(config, len(base["channels"]))
+        state = {
+            k[len("network.") :]: torch.as_tensor(v) for k, v in checkpoint.params.items() if k.startswith("network.")
+        }
+        try:
+            net.load_state_dict(state)
+        except RuntimeError as exc:
+            raise DataError(f"checkpoint weights do not fit the network its config describes ({exc})") from None
+        net.eval()
+        return cls(
+            **base,
+            network=net,
+            mean_=np.asarray(checkpoint.normaliser["mean"]),
+            std_=np.asarray(checkpoint.normaliser["std"]),
+            layer_params={k[len("layer.") :]: v for k, v in checkpoint.params.items() if k.startswith("layer.")},
+            optimizer_state={k[len("optimizer.") :]: v for k, v in checkpoint.params.items() if k.startswith("optimizer.")},
+            steps_done=int(checkpoint.params.get("steps_done", np.array(0))),
+        )
+
+    # -- training ---------------------------------------------------------------
+    @classmethod
+    def train(
+        cls, data: TrainingData, config: TrainConfig, progress: Progress | None = None, resume: Model | None = None
+    ) -> NeuralModel:
+        return Trainer(cls, data, config, progress or no_progress, resume).run()
+
+
+DEFAULT_HIDDEN = (60, 42, 25)
+"""Hidden layers when --layers is not given: the research's best network, 60,42,25,latent."""
+
+
+def network_layers(config: TrainConfig) -> tuple[int, ...]:
+    return tuple(config.layers) if config.layers else (*DEFAULT_HIDDEN, config.latent)
+
+
+def build_network(config: TrainConfig, n_channels: int) -> Autoencoder:
+    net = Autoencoder(
+        n_channels,
+        network_layers(config),
+        activation=config.activation,
+        tied=config.tied,
+        mask_input=config.noise is not None and config.noise_input == "indicator",
+    )
+    if config.noise == "masking" and config.noise_input == "research":
+        net.input_scale = 1.0 - config.noise_level
+    return net
+
+
+class Trainer:
+    """One training run (or its continuation): data on the device, the loop, the result."""
+
+    def __init__(
+        self, cls: type[NeuralModel], data: TrainingData, config: TrainConfig, progress: Progress, resume: Model | None
+    ) -> None:
+        self.cls, self.data, self.config, self.progress = cls, data, config, progress
+        C = len(data.channels)
+        check_config(config, C)
+        if resume is not None:
+            if not isinstance(resume, NeuralModel) or resume.kind != cls.kind:
+                raise ConfigError(f"--resume: the checkpoint holds a {resume.kind} model, not {cls.kind}")
+            if resume.channels != data.channels:
+                raise DataError("--resume: the data's channels differ from the checkpoint's")
+        self.resume = resume
+        self.device = resolve_device(config.device)
+        torch.manual_seed(config.seed)
+        self.generator = torch.Generator(device=self.device).manual_seed(config.seed + (resume.steps_done if resume else 0))
+        pooled = np.concatenate([lab.demos.reshape(-1, C) for lab in data.labels])
+        if resume is not None:
+            self.mean, self.std = resume.mean_, resume.std_
+            self.net = resume._net()
+        else:
+            # one normaliser for every movement: per-movement statistics break decoding a blend
+            self.mean = pooled.mean(axis=0)
+            self.std = np.maximum(pooled.std(axis=0), 1e-6)
+            self.net = build_network(config, C)
+        self.net.to(self.device).train()
+        f32 = torch.float32
+        self.x = {
+            lab.label: torch.as_tensor((lab.demos - self.mean) / self.std, dtype=f32, device=self.device)
+            for lab in data.labels
+        }
+        if config.loss_space == "degrees":
+            w = self.std**2 / np.mean(self.std**2)
+        elif config.loss_space == "normalised":
+            w = np.ones(C)
+        else:
+            raise UnknownNameError("loss space", config.loss_space, ("degrees", "normalised"))
+        self.channel_weight = torch.as_tensor(w, dtype=f32, device=self.device)
+        self.low_t = torch.as_tensor((pooled.min(axis=0) - self.mean) / self.std, dtype=f32, device=self.device)
+        self.high_t = torch.as_tensor((pooled.max(axis=0) - self.mean) / self.std, dtype=f32, device=self.device)
+        self.groups = None
+        if config.noise == "limbs":
+            self.groups = group_matrix(data.channels, limb_groups(data.channels, data.skeleton.bone_names)).to(self.device)
+        # one (numpy) DMP per movement fixes the basis; the layer uses exactly that basis
+        self.dmps = {}
+        self.layers: dict[str, LatentDMP] = {}
+        for lab in data.labels:
+            dmp = make_dmp(config)
+            if isinstance(dmp, RhythmicDMP):
+                basis = dmp.setup(lab.demos.shape[1], lab.dt, lab.demos)  # period from the joint channels
+            else:
+                basis = dmp.setup(lab.demos.shape[1], lab.dt)
+            self.dmps[lab.label] = dmp
+            if cls.uses_layer or cls.uses_force:
+                sysd = dmp.system
+                layer = LatentDMP(
+                    basis, dt=float(sysd["dt"]), alpha=float(sysd["alpha"]), beta=float(sysd["beta"]),
+                    tau=float(sysd["tau"]), n_dims=config.latent, n_demos=lab.demos.shape[0], goal=str(sysd["goal"]),
+                    mode=config.dmp_layer if cls.uses_layer else "rollout",
+                    weights=config.dmp_weights, fit="ridge" if cls.uses_force or config.fit == "ridge" else "rollout",
+                    regularization=config.regularization,
+                )  # fmt: skip
+                self.layers[lab.label] = layer.to(self.device)
+        if resume is not None:
+            for label, layer in self.layers.items():
+                if hasattr(layer, "w") and f"{label}.w" in resume.layer_params:
+                    layer.w.data.copy_(torch.as_tensor(resume.layer_params[f"{label}.w"]))
+        params = list(self.net.parameters()) + [p for layer in self.layers.values() for p in layer.parameters()]
+        if config.optimizer == "adam":
+            self.opt: torch.optim.Optimizer = torch.optim.Adam(params, lr=config.lr)
+        else:
+            self.opt = torch.optim.Adadelta(params, lr=config.lr)
+        if resume is not None and resume.optimizer_state:
+            load_optimizer_state(self.opt, resume.optimizer_state, self.device)
+        if config.lr_schedule not in LR_SCHEDULES:
+            raise UnknownNameError("learning-rate schedule", config.lr_schedule, LR_SCHEDULES)
+        self.history: dict[str, list[float]] = {k: list(v) for k, v in (resume.history if resume else {}).items()}
+
+    def mse(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+        return ((a - b).square() * self.channel_weight).mean()
+
+    def corrupt(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        cfg = self.config
+        if cfg.noise is None or cfg.noise_level == 0:
+            return x, None
+        noisy, mask = corrupt(
+            cfg.noise, x, cfg.noise_level, generator=self.generator, groups=self.groups, low=self.low_t, high=self.high_t
+        )
+        if cfg.noise_input == "inverted" and cfg.noise in ("masking", "salt-pepper"):
+            noisy = noisy / (1.0 - cfg.noise_level)
+        return noisy, mask if self.net.mask_input else None
+
+    def losses(self) -> dict[str, torch.Tensor]:
+        cfg = self.config
+        terms: dict[str, torch.Tensor] = {}
+
+        def add(name: str, value: torch.Tensor) -> None:
+            terms[name] = terms.get(name, 0.0) + value  # type: ignore[operator]
+
+        n_labels = len(self.x)
+        for label, x in self.x.items():
+            if cfg.batch_size and cfg.batch_size < x.shape[0]:
+                pick = torch.randperm(x.shape[0], generator=self.generator, device=self.device)[: cfg.batch_size]
+                x = x[pick]
+            noisy, mask = self.corrupt(x)
+            z = self.net.encode(noisy, mask)
+            if self.cls.uses_layer:
+                z_dmp, _ = self.layers[label](z)
+                # one decoder pass for both: the plain reconstruction and what the DMP made
+                both = self.net.decode(torch.stack([z, z_dmp]))
+                add("reconstruction", self.mse(both[0], x) / n_labels)
+                add("dmp", self.mse(both[1], x) / n_labels)
+            else:
+                add("reconstruction", self.mse(self.net.decode(z), x) / n_labels)
+            if self.cls.uses_force:
+                add("forcing", cfg.force_weight * self.layers[label].force_error(z) / n_labels)
+            if cfg.sparsity > 0:
+                add("sparsity", cfg.sparsity * z.abs().mean() / n_labels)
+        if self.cls.uses_layer:
+            terms["reconstruction"] = cfg.ae_weight * terms["reconstruction"]
+        terms["total"] = sum(v for k, v in terms.items())  # type: ignore[assignment]
+        return terms
+
+    def run(self) -> NeuralModel:
+        cfg = self.config
+        start = self.resume.steps_done if self.resume else 0
+        total = start + cfg.steps
+        t0 = time.perf_counter()
+        interrupted = False
+        step = start
+        try:
+            for step in range(start + 1, total + 1):
+                if cfg.lr_schedule == "cosine":
+                    # decay to 1% of --lr over this run's steps
+                    frac = (step - start - 1) / max(cfg.steps - 1, 1)
+                    for group in self.opt.param_groups:
+                        group["lr"] = cfg.lr * (0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * frac)))
+                self.opt.zero_grad(set_to_none=True)
+                terms = self.losses()
+                loss = terms["total"]
+                if not torch.isfinite(loss):
+                    raise DataError(f"training diverged at step {step} (loss {loss.item()}); try a smaller --lr")
+                loss.backward()
+                self.opt.step()
+                values = {k: float(v.detach()) for k, v in terms.items()}
+                for k, v in values.items():
+                    self.history.setdefault(k, []).append(v)
+                self.progress(TrainStep(step=step, total=total, losses=values, seconds=time.perf_counter() - t0))
+        except KeyboardInterrupt:
+            interrupted = True
+            step -= 1  # the step under way when Ctrl-C came did not finish
+            n = min(len(v) for v in self.history.values()) if self.history else 0
+            n = min(n, step)
+            self.history = {k: v[:n] for k, v in self.history.items()}
+            step = n
+        return self.finish(step, interrupted)
+
+    def finish(self, steps_done: int, interrupted: bool) -> NeuralModel:
+        """Fit the latent DMPs of the trained network and build the model."""
+        self.net.eval()
+        model = self.cls(
+            config=self.config, skeleton=self.data.skeleton, channels=self.data.channels,
+            fill_channels=self.data.fill_channels, fps=self.data.fps, network=self.net,
+            mean_=self.mean, std_=self.std, interrupted=interrupted, steps_done=steps_done,
+            history={k: np.asarray(v, dtype=np.float64) for k, v in self.history.items()},
+        )  # fmt: skip
+        for lab in self.data.labels:
+            z = model.encode(lab.demos)  # clean inputs
+            dmp = self.dmps[lab.label]
+            dmp.fit_demos(z, lab.dt)
+            layer = self.layers.get(lab.label)
+            if layer is not None and hasattr(layer, "w"):
+                dmp.weights_ = layer.w.detach().double().cpu().numpy()
+                model.layer_params[f"{lab.label}.w"] = dmp.weights_
+            model.movements[lab.label] = Movement(label=lab.label, dmp=dmp, fill=lab.fill, names=lab.names)
+        model.optimizer_state = optimizer_arrays(self.opt)
+        return model
+
+
+def optimizer_arrays(opt: torch.optim.Optimizer) -> dict[str, np.ndarray]:
+    """An optimizer's state as named arrays (for an exact ``--resume``)."""
+    out: dict[str, np.ndarray] = {}
+    state = opt.state_dict()
+    for idx, st in state["state"].items():
+        for key, value in st.items():
+            arr = value.detach().cpu().numpy() if torch.is_tensor(value) else np.asarray(value)
+            out[f"{idx}.{key}"] = arr
+    return out
+
+
+def load_optimizer_state(opt: torch.optim.Optimizer, arrays: dict[str, np.ndarray], device: torch.device) -> None:
+    state = opt.state_dict()
+    restored: dict[int, dict[str, torch.Tensor]] = {}
+    for name, arr in arrays.items():
+        idx, _, key = name.partition(".")
+        t = torch.as_tensor(np.asarray(arr))
+        restored.setdefault(int(idx), {})[key] = t if key == "step" else t.to(device)
+    state["state"] = restored
+    try:
+        opt.load_state_dict(state)
+    except (ValueError, KeyError, RuntimeError) as exc:
+        raise DataError(f"--resume: the stored optimizer state does not fit ({exc})") from None
+
+
+@dataclass
+class AEModel(NeuralModel):
+    kind: ClassVar[str] = "ae"
+
+
+@dataclass
+class AEDMPObserverModel(NeuralModel):
+    kind: ClassVar[str] = "aedmp-observer"
+    uses_force: ClassVar[bool] = True
+
+
+@dataclass
+class AEDMPModel(NeuralModel):
+    kind: ClassVar[str] = "aedmp"
+    uses_layer: ClassVar[bool] = True
+
+
+__all__ = ["AEDMPModel", "AEDMPObserverModel", "AEModel", "NeuralModel", "resolve_device"]
