@@ -43,10 +43,10 @@ def test_train_from_dataset_by_label(cmu35, tmp_path):
     run("import-amc", *walks, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "walk", "--out", h5)
     run("import-amc", *runs, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "run", "--out", h5)
     model = tmp_path / "m.h5"
-    r = run("train", h5, "--label", "run", "--basis", 10, "--fit", "ridge", "--out", model)
+    r = run("train", h5, "--label", "run", "--model", "dmp", "--basis", 10, "--fit", "ridge", "--out", model)
     assert r.exit_code == 0, r.stderr
     assert "run (2 demos" in r.stdout
-    r = run("train", h5, "--motions", "35_01,35_02", "--rhythmic", "--basis", 10, "--out", tmp_path / "r.h5")
+    r = run("train", h5, "--motions", "35_01,35_02", "--model", "dmp", "--rhythmic", "--basis", 10, "--out", tmp_path / "r.h5")
     assert r.exit_code == 0, r.stderr
     r = run("generate", tmp_path / "r.h5", "--cycles", 3, "--out", tmp_path / "r.amc")
     assert r.exit_code == 0, r.stderr
@@ -55,16 +55,16 @@ def test_train_from_dataset_by_label(cmu35, tmp_path):
 def test_bad_model_inputs(cmu35, tiny_asf, tiny_amc, tmp_path):
     amc, asf = cmu35 / "35_01.amc", cmu35 / "35.asf"
     r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "magic", "--out", tmp_path / "m.h5")
-    assert r.exit_code == 1 and "unknown model 'magic'; valid: dmp" in r.stderr
+    assert r.exit_code == 1 and "unknown model 'magic'; valid: aedmp, aedmp-observer, ae, pca-dmp, dmp" in r.stderr
     r = run("train", amc, "--out", tmp_path / "m.h5")
     assert r.exit_code == 1 and "needs --asf" in r.stderr
-    r = run("train", amc, "--asf", asf, "--fps", 120, "--fit", "guess", "--out", tmp_path / "m.h5")
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--fit", "guess", "--out", tmp_path / "m.h5")
     assert r.exit_code == 1 and "rollout, ridge, lwr" in r.stderr
     assert not (tmp_path / "m.h5").exists()
     model = tmp_path / "walk.h5"
-    run("train", amc, "--asf", asf, "--fps", 120, "--basis", 10, "--out", model)
+    run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--basis", 10, "--out", model)
     before = model.read_bytes()
-    r = run("train", amc, "--asf", asf, "--fps", 120, "--basis", 10, "--out", model)
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--basis", 10, "--out", model)
     assert r.exit_code == 1 and "--force" in r.stderr and model.read_bytes() == before
     r = run("generate", model, "--movement", "run", "--out", tmp_path / "g.amc")
     assert r.exit_code == 1 and "unknown movement 'run'" in r.stderr
@@ -75,3 +75,35 @@ def test_bad_model_inputs(cmu35, tiny_asf, tiny_amc, tmp_path):
     r = run("generate", model, "--cycles", 2, "--out", tmp_path / "g.amc")
     assert r.exit_code == 1 and "--rhythmic" in r.stderr
     assert not (tmp_path / "g.amc").exists()
+
+
+def test_aedmp_cli_options_resume_and_errors(cmu35, tmp_path):
+    amc, asf = cmu35 / "30fps" / "35_01.amc", cmu35 / "35.asf"
+    common = ["--asf", asf, "--fps", 30, "--label", "walk"]
+    model = tmp_path / "ae.h5"
+    r = run("train", amc, *common, "--layers", "10,3", "--latent", "3", "--steps", 30, "--noise", "limbs",
+            "--noise-level", "0.2", "--sparsity", "0.01", "--seed", 1, "--out", model)  # fmt: skip
+    assert r.exit_code == 0, r.stderr
+    assert "trained aedmp" in r.stdout and "sparsity" in r.stdout
+    r = run("train", amc, *common, "--resume", model, "--steps", 10, "--out", tmp_path / "more.h5")
+    assert r.exit_code == 0, r.stderr
+    from mocapdmp.services import load_model
+
+    assert load_model(tmp_path / "more.h5").steps_done == 40
+    r = run("evaluate", tmp_path / "more.h5", amc, *common, "--json")
+    assert r.exit_code == 0 and "mean_rmse_deg" in r.stdout
+    bad = [
+        (["--layers", "60,42,4"], "must end in the latent size 5"),
+        (["--activation", "relu"], "valid: tanh, softsign, sin"),
+        (["--noise", "fog"], "valid: masking, gaussian, salt-pepper, limbs"),
+        (["--layers", "6,x"], None),
+    ]
+    for extra, text in bad:
+        r = run("train", amc, *common, "--steps", 1, *extra, "--out", tmp_path / "bad.h5")
+        if text is None:
+            assert r.exit_code == 2
+        else:
+            assert r.exit_code == 1 and text in r.stderr and r.stderr.count("\n") == 1, r.stderr
+        assert not (tmp_path / "bad.h5").exists()
+    r = run("train", amc, "--asf", asf, "--fps", 30, "--label", "", "--steps", 1, "--out", tmp_path / "bad.h5")
+    assert r.exit_code == 1

@@ -143,16 +143,17 @@ class TrainingBar:
         self.last = 0.0
 
     def __enter__(self) -> TrainingBar:
-        self.progress.__enter__()
         return self
 
     def __exit__(self, *exc: object) -> None:
-        self.progress.__exit__(*exc)  # type: ignore[arg-type]
+        if self.task is not None:  # drawn only once training reported a step
+            self.progress.__exit__(*exc)  # type: ignore[arg-type]
 
     def __call__(self, event) -> None:  # type: ignore[no-untyped-def]
         import time
 
         if self.task is None:
+            self.progress.__enter__()
             self.task = self.progress.add_task("train", total=event.total, completed=event.step - 1, losses="")
         now = time.perf_counter()
         if now - self.last < 0.1 and event.step < event.total:

@@ -18,7 +18,7 @@ from .errors import (
     UnknownNameError,
 )
 from .checkpoint import Checkpoint, MovementState
-from .dataset import Dataset, check_motion_name
+from .dataset import Dataset, check_label, check_motion_name
 from .motion import Motion, resample_values, stack_channels, unwrap_angles
 from .progress import Progress, TrainStep, no_progress
 from .skeleton import Bone, Root, Skeleton, Units
@@ -32,6 +32,7 @@ __all__ = [
     "ConfigError",
     "DataError",
     "Dataset",
+    "check_label",
     "check_motion_name",
     "DownloadError",
     "FileFormatError",

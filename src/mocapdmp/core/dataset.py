@@ -78,3 +78,12 @@ def check_motion_name(name: str) -> str:
     if not name or "/" in name or name in (".", ".."):
         raise DataError(f"invalid motion name {name!r}: expected a non-empty name without '/'")
     return name
+
+
+def check_label(label: str | None) -> str | None:
+    """A label is ``None`` or a non-empty name without ``/`` (``walk``, ``run``)."""
+    if label is None:
+        return None
+    if not label.strip() or "/" in label:
+        raise DataError(f"invalid label {label!r}: expected a non-empty name without '/' such as walk or run")
+    return label

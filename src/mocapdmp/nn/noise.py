@@ -68,8 +68,9 @@ def check_noise(name: str | None, level: float) -> None:
         return
     if name not in NOISES:
         raise UnknownNameError("noise", name, NOISES)
-    if not (0.0 <= level < 1.0) and name != "gaussian":
-        raise ConfigError(f"--noise-level must be in [0, 1) for {name} noise, got {level}")
+    top = 1.0 if name == "limbs" else 1.0 - 1e-9  # every frame may lose a limb, not every value
+    if name != "gaussian" and not 0.0 <= level <= top:
+        raise ConfigError(f"--noise-level must be in [0, 1{']' if name == 'limbs' else ')'} for {name} noise, got {level}")
     if level < 0:
         raise ConfigError(f"--noise-level must be non-negative, got {level}")
 

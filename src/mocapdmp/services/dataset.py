@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
 
-from ..core.dataset import Dataset
+from ..core.dataset import Dataset, check_label
 from ..core.errors import ConfigError, DataError
 from ..core.motion import Motion
 from ..io import add_motions, read_amc, read_asf, read_dataset, read_file_info, write_amc
@@ -57,6 +57,7 @@ def import_amc(
     """
     if not files:
         raise ConfigError("no AMC files given")
+    check_label(label)
     if names is not None and len(names) != len(files):
         raise ConfigError(f"{len(names)} names for {len(files)} files: give one --name per file")
     skeleton = read_asf(asf)

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
 
+from ..core.dataset import check_label
 from ..core.errors import ConfigError, MocapDmpError, UnknownNameError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
@@ -51,6 +52,8 @@ def load_motions(
     """
     if not inputs:
         raise ConfigError("no input given")
+    check_label(label)
+    check_label(select_label)
     skeleton: Skeleton | None = None
     out: list[Motion] = []
     for item in inputs:

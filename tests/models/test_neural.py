@@ -1,0 +1,169 @@
+"""The autoencoder models: train, save, load, evaluate, generate; the training loop's guarantees."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+
+from mocapdmp.core import ConfigError, DataError, SchemaVersionError, UnknownNameError
+from mocapdmp.models import TrainConfig
+from mocapdmp.services import evaluate, load_model, save_model, train, train_to_file
+
+TINY = dict(layers=(12, 3), latent=3, steps=60, n_bases=10)
+
+
+@pytest.fixture(scope="module")
+def walk_short(walk_120):
+    return walk_120.frames(0, 150)
+
+
+KINDS = [
+    dict(model="pca-dmp", latent=3),
+    dict(model="ae", **TINY),
+    dict(model="aedmp-observer", **TINY),
+    dict(model="aedmp", **TINY),
+    dict(model="aedmp", dmp_layer="one-step", dmp_weights="learned", **TINY),
+    dict(model="aedmp", tied=True, activation="sin", optimizer="adadelta", lr=0.1, **TINY),
+    dict(model="aedmp", noise="masking", noise_input="research", **TINY),
+    dict(model="aedmp", noise="limbs", noise_level=0.3, sparsity=0.01, **TINY),
+]
+
+
+@pytest.mark.parametrize("kw", KINDS, ids=lambda kw: "-".join(str(v) for v in kw.values())[:60])
+def test_each_kind_trains_saves_loads_evaluates_generates(walk_short, tmp_path, kw):
+    model = train([walk_short], TrainConfig(**kw))
+    path = save_model(model, tmp_path / "m.h5")
+    again = load_model(path)
+    assert again.kind == model.kind and again.config == model.config
+    g1, g2 = model.generate(tau=1.5), again.generate(tau=1.5)
+    np.testing.assert_array_equal(g1.values, g2.values)  # bit for bit
+    assert g1.is_complete and g1.n_frames == int(round(149 * 1.5)) + 1
+    z = again.encode(walk_short.select(again.channels).values)
+    assert z.shape == (150, 3)
+    np.testing.assert_array_equal(z, model.encode(walk_short.select(model.channels).values))
+    result = evaluate(again, [walk_short])
+    assert np.isfinite(result.mean_rmse_deg) and result.motions[0].frames == 150
+    if kw["model"] != "pca-dmp":
+        hist = again.history["total"]
+        assert len(hist) == kw["steps"] and hist[-1] < hist[0]  # the loss falls
+        with h5py.File(path) as f:
+            assert "network.encoder.0.weight" in f["params"] and "mean" in f["normaliser"]
+            assert f["history/total"].shape == (kw["steps"],)
+
+
+def test_default_aedmp_beats_the_per_joint_dmp_quickly(walk_short):
+    # a smoke check of the default settings on a short clip (the real figures are in the benchmarks)
+    model = train([walk_short], TrainConfig(steps=400))
+    assert evaluate(model, [walk_short]).mean_rmse_deg < 1.0
+
+
+def test_denoising_only_in_training(walk_short):
+    model = train([walk_short], TrainConfig(noise="masking", noise_level=0.5, **TINY))
+    values = walk_short.select(model.channels).values
+    # evaluation sees clean inputs: encoding is deterministic
+    np.testing.assert_array_equal(model.encode(values), model.encode(values))
+    from mocapdmp.models import prepare
+    from mocapdmp.models.neural import AEDMPModel, Trainer
+    from mocapdmp.core import no_progress
+
+    cfg = TrainConfig(noise="masking", noise_level=0.5, **TINY)
+    tr = Trainer(AEDMPModel, prepare([walk_short], cfg), cfg, no_progress, None)
+    x = tr.x["walk"]
+    noisy, _ = tr.corrupt(x)
+    assert not np.allclose(noisy.numpy(), x.numpy())
+    assert 0.4 < float((noisy == 0).float().mean()) < 0.6
+
+
+def test_shared_normaliser_over_all_movements(cmu35_30fps, tmp_path):
+    walk, run = cmu35_30fps[1], cmu35_30fps[17]
+    model = train([walk, run], TrainConfig(**TINY))
+    from mocapdmp.models.data import model_values
+
+    pooled = np.concatenate([model_values(walk, model.channels), model_values(run, model.channels)])
+    # demos are resampled per label to their median length: one demo each, so the pooled frames are the data
+    np.testing.assert_allclose(model.mean_, pooled.mean(axis=0), atol=1e-9)
+    again = load_model(save_model(model, tmp_path / "m.h5"))
+    np.testing.assert_array_equal(again.mean_, model.mean_)
+    np.testing.assert_array_equal(again.std_, model.std_)
+    assert set(again.labels) == {"walk", "run"}
+    assert again.generate("run").n_frames == run.n_frames
+
+
+def test_seed_repeats(walk_short):
+    a = train([walk_short], TrainConfig(seed=3, noise="masking", **TINY))
+    b = train([walk_short], TrainConfig(seed=3, noise="masking", **TINY))
+    np.testing.assert_array_equal(a.history["total"], b.history["total"])
+    np.testing.assert_array_equal(a.generate().values, b.generate().values)
+
+
+def test_ctrl_c_saves_a_loadable_checkpoint_and_resume_continues(walk_short, tmp_path):
+    def stop_at_25(event):
+        if event.step == 25:
+            raise KeyboardInterrupt
+
+    cfg = TrainConfig(**TINY)
+    out = tmp_path / "m.h5"
+    result = train_to_file([walk_short], cfg, out, progress=stop_at_25)
+    assert result.interrupted
+    model = load_model(out)
+    assert model.steps_done == 24 and len(model.history["total"]) == 24
+    assert np.isfinite(model.generate().values).all()
+    more = train([walk_short], cfg.replace(steps=30), resume=model)
+    assert more.steps_done == 54 and len(more.history["total"]) == 54
+    np.testing.assert_array_equal(more.history["total"][:24], model.history["total"])
+
+
+def test_resume_matches_an_uninterrupted_run(walk_short):
+    cfg = TrainConfig(lr_schedule="constant", **TINY)
+    full = train([walk_short], cfg.replace(steps=40))
+    half = train([walk_short], cfg.replace(steps=20))
+    rest = train([walk_short], cfg.replace(steps=20), resume=half)
+    np.testing.assert_allclose(rest.history["total"], full.history["total"], rtol=1e-5)
+
+
+def test_newer_checkpoint_refused(walk_short, tmp_path):
+    path = save_model(train([walk_short], TrainConfig(**TINY)), tmp_path / "m.h5")
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = 2
+    with pytest.raises(SchemaVersionError, match="newer"):
+        load_model(path)
+
+
+@pytest.mark.parametrize(
+    ("kw", "error", "match"),
+    [
+        (dict(model="vae"), UnknownNameError, "aedmp, aedmp-observer, ae, pca-dmp, dmp"),
+        (dict(activation="relu"), UnknownNameError, "tanh, softsign, sin"),
+        (dict(noise="fog"), UnknownNameError, "masking, gaussian, salt-pepper, limbs"),
+        (dict(layers=(60, 42, 4)), ConfigError, "must end in the latent size 5"),
+        (dict(optimizer="sgd"), UnknownNameError, "adam, adadelta"),
+        (dict(device="tpu"), UnknownNameError, "cpu, cuda, auto"),
+        (dict(noise="masking", noise_level=1.5), ConfigError, "noise-level"),
+    ],
+)
+def test_bad_settings(walk_short, kw, error, match):
+    with pytest.raises(error, match=match):
+        train([walk_short], TrainConfig(**{**dict(steps=1), **kw}))
+
+
+def test_cuda_when_absent(walk_short):
+    import torch
+
+    if torch.cuda.is_available():
+        model = train([walk_short], TrainConfig(device="cuda", **TINY))
+        assert np.isfinite(model.generate().values).all()
+    else:
+        with pytest.raises(ConfigError, match="no CUDA device"):
+            train([walk_short], TrainConfig(device="cuda", **TINY))
+    assert train([walk_short], TrainConfig(device="auto", **{**TINY, "steps": 2})).steps_done == 2
+
+
+def test_mismatched_channels(walk_short, tiny_skeleton, tiny_amc):
+    from mocapdmp.io import read_amc
+
+    other = read_amc(tiny_amc, tiny_skeleton, fps=120)
+    with pytest.raises(Exception, match="same skeleton"):
+        train([walk_short, other], TrainConfig(**TINY))
+    with pytest.raises(DataError, match="no motions"):
+        train([], TrainConfig(**TINY))
