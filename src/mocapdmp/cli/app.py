@@ -88,6 +88,14 @@ def info_cmd(
         f"{file}: {info['format']} (schema {info['schema_version']}, {info['created_by']}), "
         f"skeleton {skel['name']!r} with {skel['bones']} bones, {skel['channels']} channels"
     )
+    model = info.get("model")
+    if isinstance(model, dict):
+        moves = ", ".join(
+            f"{m['label']} ({m['dmp']}, {m['frames']} frames at {m['fps']:g} fps)" for m in model["movements"]
+        )
+        out.print(f"model {model['kind']} on {len(model['channels'])} channels, {model['steps']} training steps: {moves}")
+        if not info["motions"]:
+            return
     table = Table("motion", "frames", "fps", "seconds", "label", "channels", "source")
     for m in info["motions"]:  # type: ignore[attr-defined]
         table.add_row(

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..core.dataset import Dataset, check_label
 from ..core.errors import ConfigError, DataError
 from ..core.motion import Motion
-from ..io import add_motions, read_amc, read_asf, read_dataset, read_file_info, write_amc
+from ..io import CHECKPOINT_FORMAT, add_motions, read_amc, read_asf, read_checkpoint, read_dataset, read_file_info, write_amc
 from ..io.amc import format_amc
 from ..io.asf import asf_bytes
 from ..io.atomic import atomic_path, check_writable
@@ -78,9 +78,24 @@ def dataset_info(path: str | PathLike[str]) -> dict[str, object]:
     """A JSON-ready description of a mocapdmp HDF5 file and its motions."""
     header = read_file_info(path)
     dataset = read_dataset(path)
+    model_info = None
+    if header["format"] == CHECKPOINT_FORMAT:
+        ckpt = read_checkpoint(path)
+        model_info = {
+            "kind": ckpt.kind,
+            "channels": list(ckpt.channels),
+            "movements": [
+                {"label": m.label, "frames": int(m.attrs.get("n_frames", 0)), "dmp": m.attrs.get("dmp"),
+                 "fps": 1.0 / float(m.attrs["dt"]) if m.attrs.get("dt") else None}
+                for m in ckpt.movements
+            ],  # fmt: skip
+            "steps": int(len(ckpt.history.get("total", ()))),
+            "config": ckpt.config,
+        }
     return {
         "path": str(path),
         **header,
+        "model": model_info,
         "skeleton": {
             "name": dataset.skeleton.name,
             "bones": len(dataset.skeleton.bones),
