@@ -79,6 +79,9 @@ def train_cmd(
     noise_input: Annotated[str, typer.Option("--noise-input", help="indicator, inverted or research.")] = "indicator",
     dmp_layer: Annotated[str, typer.Option("--dmp-layer", help="aedmp: rollout (free) or one-step.")] = "rollout",
     dmp_weights: Annotated[str, typer.Option("--dmp-weights", help="closed-form or learned.")] = "closed-form",
+    dmp_share: Annotated[
+        str, typer.Option("--dmp-share", help="Closed-form weights per movement, or per demo (better for reconstruction).")
+    ] = "movement",
     force_weight: Annotated[float, typer.Option("--lambda", help="aedmp-observer: weight of the forcing-term error.")] = 1.0,
     ae_weight: Annotated[float, typer.Option("--ae-weight", help="aedmp: weight of the plain reconstruction.")] = 0.1,
     loss_space: Annotated[str, typer.Option("--loss-space", help="degrees or normalised.")] = "degrees",
@@ -104,7 +107,7 @@ def train_cmd(
             channels=split_names(channels), latent=latent, layers=parse_layers(layers), activation=activation,
             tied=tied, steps=3000 if steps is None else steps, lr=lr, lr_schedule=lr_schedule, optimizer=optimizer,
             batch_size=batch_size, seed=seed, device=device or "cpu", sparsity=sparsity, noise=noise,
-            noise_level=noise_level, noise_input=noise_input, dmp_layer=dmp_layer, dmp_weights=dmp_weights,
+            noise_level=noise_level, noise_input=noise_input, dmp_layer=dmp_layer, dmp_weights=dmp_weights, dmp_share=dmp_share,
             force_weight=force_weight, ae_weight=ae_weight, loss_space=loss_space,
         )  # fmt: skip
     data = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motions), select_label=label)
@@ -221,4 +224,49 @@ def generate_cmd(
     result = generate_to_file(model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, name=name, force=force)
     m = result.motion
     out.print(f"generated {m.name}: {m.n_frames} frames at {m.fps:g} fps ({m.label})")
+    out.print(f"wrote {result.path}")
+
+
+@app.command("reconstruct")
+@command
+def reconstruct_cmd(
+    model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
+    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps) or DATA.h5:MOTION.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5: the complete motion.")],
+    missing: Annotated[
+        Optional[list[str]], typer.Option("--missing", help="Missing bone, channel or group (repeat): rtibia, rtibia.rx, right-leg.")
+    ] = None,
+    frames: Annotated[Optional[str], typer.Option("--frames", help="Where they are missing: A:B, 0-based, half-open.")] = None,
+    method: Annotated[str, typer.Option("--method", help="latent, dae, nearest, pca, mean or interp.")] = "latent",
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
+    name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.")] = None,
+    asf: AsfOption = None,
+    fps: FpsInOption = None,
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    force: ForceOption = False,
+) -> None:
+    """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known."""
+    from ..services import load_model, load_motion
+    from ..services.reconstruct import reconstruct_to_file
+
+    model = load_model(model_path)
+    motion = load_motion(input_path, asf=asf, fps=fps, label=label)
+    result = reconstruct_to_file(
+        model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=frames, method=method
+    )
+    if json_out:
+        print_json(result.to_json())
+        return
+    show_notes(result.notes)
+    a, b = result.frames
+    out.print(
+        f"{result.method}: filled {result.n_filled} values of {motion.name} "
+        f"({len(result.missing)} channels missing in frames {a}:{b})"
+    )
+    if result.rmse_deg is not None:
+        table = Table("channel", "RMSE (deg)", title=f"{motion.name}: error over the missing part")
+        for c, v in result.rmse_deg.items():
+            table.add_row(c, f"{v:.3f}")
+        out.print(table)
+        out.print(f"RMS error over all missing values: {result.mean_rmse_deg:.3f} degrees")
     out.print(f"wrote {result.path}")

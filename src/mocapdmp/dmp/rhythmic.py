@@ -64,6 +64,8 @@ def estimate_period(y: np.ndarray, dt: float, *, min_period: float | None = None
     if not peaks:
         raise DataError("no period found: the autocorrelation has no peak")
     top = max(seg[i] for i in peaks)
+    if top < 0.2:
+        raise DataError(f"no period found: the best repetition correlates only {top:.2f}")
     k = first + next(i for i in peaks if seg[i] >= 0.9 * top)
     a, b, c = ac[k - 1], ac[k], ac[k + 1]
     denom = a - 2 * b + c

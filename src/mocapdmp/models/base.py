@@ -76,6 +76,7 @@ class Model(ABC):
     movements: dict[str, Movement] = field(default_factory=dict)
     history: dict[str, np.ndarray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    training_frames: np.ndarray | None = field(default=None, repr=False)
 
     # --- the space the DMPs live in -----------------------------------------
     @abstractmethod
@@ -112,9 +113,12 @@ class Model(ABC):
             arrays, attrs = dmp_state(m.dmp)
             arrays = {**arrays, "fill": m.fill, "names": np.array(m.names, dtype=object)}
             movements.append(MovementState(label=m.label, arrays=arrays, attrs=attrs))
+        params = self.extra_params()
+        if self.training_frames is not None:
+            params["training_frames"] = np.asarray(self.training_frames)
         return Checkpoint(
             kind=self.kind, config=self.config.to_json(), skeleton=self.skeleton, channels=self.channels,
-            fill_channels=self.fill_channels, fps=self.fps, params=self.extra_params(),
+            fill_channels=self.fill_channels, fps=self.fps, params=params,
             movements=tuple(movements), normaliser=self.extra_normaliser(), history=dict(self.history),
         )  # fmt: skip
 
@@ -130,6 +134,7 @@ class Model(ABC):
             config=TrainConfig.from_json(checkpoint.config), skeleton=checkpoint.skeleton,
             channels=tuple(checkpoint.channels), fill_channels=tuple(checkpoint.fill_channels),
             fps=float(checkpoint.fps), movements=movements, history=dict(checkpoint.history),
+            training_frames=checkpoint.params.get("training_frames"),
         )  # fmt: skip
         return cls._restore(checkpoint, base)
 

@@ -69,6 +69,7 @@ class TrainConfig:
     sparsity: float = 0.0
     dmp_layer: str = "rollout"
     dmp_weights: str = "closed-form"
+    dmp_share: str = "movement"
     noise: str | None = None
     noise_level: float = 0.05
     noise_input: str = "indicator"

@@ -53,6 +53,11 @@ class TrainingData:
     labels: tuple[LabelData, ...]
     notes: tuple[str, ...] = ()
 
+    @property
+    def frames(self) -> np.ndarray:
+        """Every demonstration frame of every movement, shape (n_frames, C)."""
+        return np.concatenate([lab.demos.reshape(-1, lab.demos.shape[-1]) for lab in self.labels])
+
     def label(self, name: str) -> LabelData:
         for lab in self.labels:
             if lab.label == name:

@@ -84,6 +84,8 @@ def check_config(config: TrainConfig, n_channels: int) -> None:
         raise ConfigError(f"--sparsity must be >= 0, got {config.sparsity}")
     if config.dmp_layer not in ("rollout", "one-step"):
         raise UnknownNameError("DMP layer", config.dmp_layer, ("rollout", "one-step"))
+    if config.dmp_share not in ("movement", "demo"):
+        raise UnknownNameError("weight sharing", config.dmp_share, ("movement", "demo"))
     if config.dmp_weights not in ("closed-form", "learned"):
         raise UnknownNameError("DMP weights", config.dmp_weights, ("closed-form", "learned"))
     if config.latent > n_channels:
@@ -285,7 +287,7 @@ class Trainer:
                     tau=float(sysd["tau"]), n_dims=config.latent, n_demos=lab.demos.shape[0], goal=str(sysd["goal"]),
                     mode=config.dmp_layer if cls.uses_layer else "rollout",
                     weights=config.dmp_weights, fit="ridge" if cls.uses_force or config.fit == "ridge" else "rollout",
-                    regularization=config.regularization,
+                    regularization=config.regularization, share=config.dmp_share,
                 )  # fmt: skip
                 self.layers[lab.label] = layer.to(self.device)
         if resume is not None:

@@ -33,6 +33,7 @@ from ..dmp.fit import DEFAULT_REGULARIZATION
 from .dmp import target_force
 
 LAYER_MODES = ("rollout", "one-step")
+SHARE_MODES = ("movement", "demo")
 WEIGHT_MODES = ("closed-form", "learned")
 FORCE_FITS = ("rollout", "ridge")
 
@@ -59,6 +60,8 @@ class LatentDMP(nn.Module):
     mode, weights, fit
         See the module docstring; ``fit`` is the closed form's target:
         ``rollout`` (trajectory space) or ``ridge`` (the target force).
+    share : ``movement`` or ``demo``
+        One set of closed-form weights for all demonstrations, or one each.
     """
 
     def __init__(
@@ -76,16 +79,24 @@ class LatentDMP(nn.Module):
         weights: str = "closed-form",
         fit: str = "rollout",
         regularization: float = DEFAULT_REGULARIZATION,
+        share: str = "movement",
         dtype: torch.dtype = torch.float32,
     ) -> None:
         super().__init__()
-        checks = ((mode, LAYER_MODES, "DMP layer"), (weights, WEIGHT_MODES, "DMP weights"), (fit, FORCE_FITS, "closed-form fit"))
+        checks = (
+            (mode, LAYER_MODES, "DMP layer"),
+            (weights, WEIGHT_MODES, "DMP weights"),
+            (fit, FORCE_FITS, "closed-form fit"),
+            (share, SHARE_MODES, "weight sharing"),
+        )
         for value, valid, kind in checks:
             if value not in valid:
                 raise UnknownNameError(kind, value, valid)
         T, N = basis.shape
         self.dt, self.alpha, self.beta, self.tau = float(dt), float(alpha), float(beta), float(tau)
-        self.goal_mode, self.mode, self.weight_mode, self.fit = goal, mode, weights, fit
+        self.goal_mode, self.mode, self.weight_mode, self.fit, self.share = goal, mode, weights, fit, share
+        if share == "demo":
+            n_demos = 1  # each demonstration solves for its own weights
         op = npsys.rollout_operator(T, self.dt, self.alpha, self.beta, self.tau)
         A = op.R @ basis  # (T, N): trajectory response to the weights
         design = A if fit == "rollout" else basis
@@ -123,13 +134,19 @@ class LatentDMP(nn.Module):
         return target_force(z, self.dt, alpha=self.alpha, beta=self.beta, tau=self.tau, goal=g)
 
     def weights(self, z: torch.Tensor, free: torch.Tensor | None = None) -> torch.Tensor:
-        """Forcing weights (N, K): the learned ones, or the closed form for ``z``."""
+        """Forcing weights: the learned ones (N, K), or the closed form for ``z``.
+
+        The closed form shares one set (N, K) across the demonstrations, or
+        with ``share="demo"`` solves one per demonstration (D, N, K).
+        """
         if self.weight_mode == "learned":
             return self.w
         if self.fit == "rollout":
             target = z - (self.free(z) if free is None else free)
         else:
             target = self.target_force(z)
+        if self.share == "demo":
+            return self.solve @ target
         return self.solve @ target.sum(dim=0)
 
     # -- forward -----------------------------------------------------------
@@ -139,11 +156,11 @@ class LatentDMP(nn.Module):
         w = self.weights(z, free)
         if self.mode == "rollout":
             return free + self.A @ w, w
-        f = self.basis @ w  # (T, K)
+        f = self.basis @ w  # (T, K) or (D, T, K)
         (zd,) = torch.gradient(z, spacing=self.dt, dim=1, edge_order=2)
         g = self.start_state(z)[2]
         a00, a01, b0, b1 = self.step
-        v = self.alpha * self.beta * g[:, None, :] + f[None]
+        v = self.alpha * self.beta * g[:, None, :] + (f if f.dim() == 3 else f[None])
         pred = a00 * z[:, :-1] + a01 * zd[:, :-1] + b0 * v[:, :-1] + b1 * v[:, 1:]
         return torch.cat([z[:, :1], pred], dim=1), w
 
@@ -151,5 +168,6 @@ class LatentDMP(nn.Module):
         """Relative error of the forcing term on the target force: |f_target - Phi w|^2 / |f_target|^2."""
         f = self.target_force(z)
         w = self.weights(z)
-        resid = f - (self.basis @ w)[None]
+        fw = self.basis @ w
+        resid = f - (fw if fw.dim() == 3 else fw[None])
         return resid.square().mean() / f.detach().square().mean().clamp_min(1e-12)

@@ -63,6 +63,7 @@ def train(
     prepared = prepare(motions, config)
     model = model_class(config.model).train(prepared, config, progress, resume)
     model.notes = prepared.notes
+    model.training_frames = prepared.frames  # for the reconstruction baselines (nearest, pca, mean)
     return model
 
 
