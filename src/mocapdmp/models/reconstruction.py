@@ -17,7 +17,8 @@
     supplies what the rest of the body implies, the residual what this
     recording's own earlier cycles showed about the channel. Otherwise the
     prior is a discrete DMP with as many bases per second as the model's
-    movements, and there is no residual. Started from ``dae``; solved
+    movements, and there is no residual. Started from ``dae`` (and held near
+    it when the missing channels are missing in every frame), solved
     jointly with L-BFGS.
 """
 
@@ -111,6 +112,7 @@ def reconstruct_latent(
     prior: float = 10.0,
     harmonics: int = 4,
     residual_ridge: float = 0.3,
+    anchor: float | None = None,
     iterations: int = 300,
 ) -> np.ndarray:
     """Fill by optimising the latent trajectory (see the module docstring).
@@ -128,6 +130,10 @@ def reconstruct_latent(
         observed channels show a period.
     residual_ridge : float
         Relative ridge on the periodic residual's coefficients.
+    anchor : float, optional
+        Weight pulling ``Z`` towards the denoising encoder's latents. By
+        default 30 when every missing channel is missing in every frame
+        (nothing of its own to learn a residual from: stay near ``dae``), else 0.
     iterations : int
         L-BFGS iterations.
     """
@@ -140,7 +146,12 @@ def reconstruct_latent(
     x_t = torch.as_tensor(xn, dtype=f32)
     m_t = torch.as_tensor(observed * w, dtype=f32)
     n_obs = float(observed.sum())
+    if anchor is None:
+        partly = ~observed.all(axis=0)
+        anchor = 30.0 if partly.any() and not observed[:, partly].any() else 0.0
     Z = torch.nn.Parameter(torch.as_tensor(z_start, dtype=f32))
+    z_anchor = torch.as_tensor(z_start, dtype=f32)
+    z_scale = float(np.var(z_start)) + 1e-9
     params = [Z]
     period = observed_period(values, observed, dt) if (harmonics > 0 or prior > 0) else None
     use_prior = prior > 0 and T >= 6
@@ -181,6 +192,8 @@ def reconstruct_latent(
             loss = loss + prior * (Z - smooth[0]).square().mean() / scale
         if use_residual:
             loss = loss + residual_ridge * gram * C.square().sum() / n_obs
+        if anchor > 0:
+            loss = loss + anchor * (Z - z_anchor).square().mean() / z_scale
         loss.backward()
         return loss
 
