@@ -110,3 +110,52 @@ def test_aedmp_cli_options_resume_and_errors(cmu35, tmp_path):
         assert not (tmp_path / "bad.h5").exists()
     r = run("train", amc, "--asf", asf, "--fps", 30, "--label", "", "--steps", 1, "--out", tmp_path / "bad.h5")
     assert r.exit_code == 1
+
+
+def test_generate_interpolate_export_bvh(cmu35, tmp_path):
+    asf = cmu35 / "35.asf"
+    h5 = tmp_path / "d.h5"
+    run("import-amc", *[cmu35 / "30fps" / f"35_0{n}.amc" for n in (1, 2)], "--asf", asf, "--fps", 30, "--label", "walk", "--out", h5)
+    run("import-amc", *[cmu35 / "30fps" / f"35_{n}.amc" for n in (17, 19)], "--asf", asf, "--fps", 30, "--label", "run", "--out", h5)
+    model = tmp_path / "m.h5"
+    r = run("train", h5, "--layers", "12,4", "--latent", 4, "--steps", 50, "--rhythmic", "--basis", 12, "--out", model)
+    assert r.exit_code == 0, r.stderr
+    r = run("generate", model, "--movement", "walk", "--tau", 2, "--out", tmp_path / "slow.h5")
+    assert r.exit_code == 0, r.stderr
+    from mocapdmp.io import read_amc, read_dataset, read_asf
+    from mocapdmp.services import load_model
+
+    m = load_model(model)
+    base = m.movement("walk").dmp.n_frames_
+    assert read_dataset(tmp_path / "slow.h5").motions[0].n_frames == 2 * (base - 1) + 1  # --tau 2 doubles the length
+    r = run("generate", model, "--movement", "walk", "--start-from", "run", "--goal-from", f"{h5}:35_02",
+            "--goal", "rtibia.rx=35", "--cycles", 2, "--out", tmp_path / "g.amc")  # fmt: skip
+    assert r.exit_code == 0, r.stderr
+    assert "started from run" in r.stdout and "decoded goal is" in r.stdout
+    out = tmp_path / "i.amc"
+    r = run("interpolate", model, "--from", "walk", "--to", "run", "--center", 75, "--frames", 150, "--out", out)
+    assert r.exit_code == 0, r.stderr and "crosses 0.5 at frame 75" in r.stdout
+    motion = read_amc(out, read_asf(asf), fps=30)
+    assert motion.n_frames == 150
+    r = run("interpolate", model, "--from", "walk", "--to", "run", "--eta", 0.5, "--reverse", "--out", tmp_path / "jog.h5")
+    assert r.exit_code == 0 and "run to walk" in r.stdout
+    bvh = tmp_path / "i.bvh"
+    r = run("export-bvh", "--from-amc", out, "--asf", asf, "--fps", 30, "--scale", "metres", "--out", bvh)
+    assert r.exit_code == 0, r.stderr
+    from mocapdmp.io.bvh import read_bvh
+
+    assert read_bvh(bvh).motion.shape[0] == 150
+    r = run("export-bvh", tmp_path / "jog.h5", "--out", tmp_path / "jog.bvh")
+    assert r.exit_code == 0, r.stderr
+    for args, text in [
+        (["--from", "walk", "--to", "run", "--center", 500, "--frames", 100], "outside the 100 frames"),
+        (["--from", "walk", "--to", "run", "--steepness", -1], "steepness must be positive"),
+        (["--from", "walk", "--to", "jog"], "unknown movement 'jog'"),
+    ]:
+        r = run("interpolate", model, *args, "--out", tmp_path / "bad.amc")
+        assert r.exit_code == 1 and text in r.stderr, r.stderr
+    r = run("generate", model, "--movement", "swim", "--out", tmp_path / "bad.amc")
+    assert r.exit_code == 1 and "unknown movement 'swim'" in r.stderr
+    r = run("export-bvh", tmp_path / "jog.h5", "--scale", "huge", "--out", tmp_path / "bad.bvh")
+    assert r.exit_code == 1 and "--scale" in r.stderr
+    assert not list(tmp_path.glob("bad*"))

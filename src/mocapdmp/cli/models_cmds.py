@@ -203,6 +203,20 @@ def evaluate_cmd(
     out.print(f"mean RMSE over motions: {result.mean_rmse_deg:.3f} degrees")
 
 
+def parse_goal(items: list[str] | None) -> dict[str, float]:
+    """``--goal rtibia.rx=40 --goal lfemur.rx=-20`` to a channel -> degrees map."""
+    out_goal: dict[str, float] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            out_goal[name.strip()] = float(value)
+        except ValueError:
+            raise typer.BadParameter(f"--goal {item!r}: expected CHANNEL=DEGREES, e.g. rtibia.rx=40") from None
+    return out_goal
+
+
 @app.command("generate")
 @command
 def generate_cmd(
@@ -212,19 +226,102 @@ def generate_cmd(
     frames: Annotated[Optional[int], typer.Option("--frames", min=2, help="Number of frames.")] = None,
     tau: Annotated[Optional[float], typer.Option("--tau", help="Temporal scaling: 2 is twice as slow.")] = None,
     cycles: Annotated[Optional[float], typer.Option("--cycles", help="Number of cycles (rhythmic models).")] = None,
+    start_from: Annotated[
+        Optional[str], typer.Option("--start-from", help="Start from another movement's state (LABEL) or a motion's first frames.")
+    ] = None,
+    goal_from: Annotated[Optional[str], typer.Option("--goal-from", help="Goal pose: the last frame of this motion.")] = None,
+    goal: Annotated[Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat).")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the generated motion.")] = None,
+    asf: AsfOption = None,
+    fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Generate a complete motion from a model."""
+    """Generate a complete motion from a model: retimed, from another start, towards a goal pose."""
     from ..services import generate_to_file, load_model
 
     if tau is not None and tau <= 0:
         raise typer.BadParameter(f"--tau must be positive, got {tau}")
     model = load_model(model_path)
-    result = generate_to_file(model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, name=name, force=force)
+    result = generate_to_file(
+        model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, start_from=start_from,
+        goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, force=force,
+    )  # fmt: skip
     m = result.motion
     out.print(f"generated {m.name}: {m.n_frames} frames at {m.fps:g} fps ({m.label})")
+    if result.start:
+        out.print(f"started from {result.start}")
+    if result.goal is not None:
+        g = result.goal
+        out.print(
+            f"goal pose on {len(g.channels)} channels: the decoded goal is {g.residual_deg:.3f} degrees (RMS) from it; "
+            f"the movement's own goal was {g.unmodified_residual_deg:.3f}"
+        )
     out.print(f"wrote {result.path}")
+
+
+@app.command("interpolate")
+@command
+def interpolate_cmd(
+    model_path: Annotated[Path, typer.Argument(help="A checkpoint with two movements or more.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5.")],
+    from_label: Annotated[str, typer.Option("--from", help="The movement it starts as (e.g. walk).")],
+    to_label: Annotated[str, typer.Option("--to", help="The movement it turns into (e.g. run).")],
+    center: Annotated[Optional[float], typer.Option("--center", help="Frame where the blend is half way (default: the middle).")] = None,
+    steepness: Annotated[float, typer.Option("--steepness", help="M of eta(t) = 1 / (1 + exp(-M (t - center))).")] = 0.2,
+    frames: Annotated[Optional[int], typer.Option("--frames", min=2, help="Number of frames.")] = None,
+    eta: Annotated[Optional[float], typer.Option("--eta", help="A fixed blend instead (0.5: half walk, half run).")] = None,
+    reverse: Annotated[bool, typer.Option("--reverse", help="Swap --from and --to.")] = False,
+    name: Annotated[Optional[str], typer.Option("--name", help="Name of the motion.")] = None,
+    force: ForceOption = False,
+) -> None:
+    """A transition from one movement to another (the research's eqs. 3.37-3.42), or a fixed blend."""
+    from ..services import interpolate_to_file, load_model
+
+    model = load_model(model_path)
+    r = interpolate_to_file(
+        model, out_path, from_label=from_label, to_label=to_label, center=center, steepness=steepness,
+        frames=frames, eta=eta, reverse=reverse, name=name, force=force,
+    )  # fmt: skip
+    half = int(np_argmax_half(r.eta))
+    what = f"fixed blend eta {r.eta[0]:g}" if eta is not None else f"eta crosses 0.5 at frame {half}"
+    out.print(f"{r.from_label} to {r.to_label}: {r.motion.n_frames} frames at {r.motion.fps:g} fps, {what}")
+    out.print(f"wrote {r.path}")
+
+
+def np_argmax_half(eta) -> int:  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    above = np.flatnonzero(np.asarray(eta) >= 0.5)
+    return int(above[0]) if above.size else len(eta)
+
+
+@app.command("export-bvh")
+@command
+def export_bvh_cmd(
+    file: Annotated[Optional[Path], typer.Argument(help="A mocapdmp HDF5 file that holds motions.")] = None,
+    out_path: Annotated[Path, typer.Option("--out", help="BVH file to write.")] = Path("out.bvh"),
+    motion: Annotated[Optional[str], typer.Option("--motion", help="Motion name (may be left out if the file holds one).")] = None,
+    from_amc: Annotated[Optional[Path], typer.Option("--from-amc", help="Convert this AMC file instead (with --asf, --fps).")] = None,
+    scale: Annotated[str, typer.Option("--scale", help="Length factor, or 'metres' (CMU: inches / 0.45).")] = "1",
+    asf: AsfOption = None,
+    fps: FpsInOption = None,
+    force: ForceOption = False,
+) -> None:
+    """Write a motion as BVH, which Blender imports out of the box."""
+    from ..core.errors import ConfigError
+    from ..services import export_bvh, load_motion
+    from ..services.dataset import pick_motion
+
+    if (file is None) == (from_amc is None):
+        raise ConfigError("give a FILE.h5 or --from-amc FILE.amc (with --asf and --fps)")
+    if from_amc is not None:
+        m = load_motion(str(from_amc), asf=asf, fps=fps)
+    else:
+        from ..io import read_dataset
+
+        m = pick_motion(read_dataset(file), motion, file)  # type: ignore[arg-type]
+    r = export_bvh(m, out_path, scale=scale, force=force)
+    out.print(f"wrote {r.path} ({r.frames} frames, {r.fps:g} fps, lengths x {r.scale:.6g})")
 
 
 @app.command("reconstruct")

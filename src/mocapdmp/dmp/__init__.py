@@ -36,7 +36,7 @@ from .discrete import DiscreteDMP
 from .fit import DEFAULT_REGULARIZATION, FITS, FitProblem, derivatives, fit_weights, ridge_solve, target_force
 from .rhythmic import RhythmicDMP, estimate_period
 from .state import dmp_from_state, dmp_state
-from .system import RolloutOperator, drive, rollout_loop, rollout_matrix, rollout_operator, transition
+from .system import RolloutOperator, drive, rollout_loop, rollout_matrix, rollout_operator, rollout_varying, transition
 
 __all__ = [
     "DEFAULT_REGULARIZATION",
@@ -60,6 +60,7 @@ __all__ = [
     "rollout_loop",
     "rollout_matrix",
     "rollout_operator",
+    "rollout_varying",
     "target_force",
     "transition",
     "von_mises_basis",

@@ -236,3 +236,45 @@ def rollout_loop(
         y[..., k + 1, :] = pos
         yd[..., k + 1, :] = vel
     return (y, yd) if velocity else y
+
+
+def rollout_varying(
+    y0: np.ndarray,
+    yd0: np.ndarray,
+    goal: np.ndarray,
+    force: np.ndarray,
+    taus: np.ndarray,
+    *,
+    dt: float,
+    alpha: float,
+    beta: float,
+) -> np.ndarray:
+    """A rollout whose temporal scaling changes over time (blending movements of different speeds).
+
+    Step ``k -> k + 1`` uses the exact transition for the mean of ``taus[k]``
+    and ``taus[k + 1]``; with a constant ``tau`` this is :func:`rollout_loop`.
+
+    Parameters
+    ----------
+    y0, yd0 : array, shape (C,)
+    goal, force : array, shape (T, C)
+    taus : array, shape (T,)
+    """
+    force = np.asarray(force, dtype=np.float64)
+    goal = np.broadcast_to(np.asarray(goal, dtype=np.float64), force.shape)
+    taus = np.asarray(taus, dtype=np.float64)
+    T = force.shape[0]
+    y = np.empty(force.shape)
+    pos, vel = np.array(y0, dtype=np.float64), np.array(yd0, dtype=np.float64)
+    y[0] = pos
+    v = alpha * beta * goal + force
+    for k in range(T - 1):
+        tau = float(0.5 * (taus[k] + taus[k + 1]))
+        tr = transition(float(alpha), float(beta), round(tau, 12), float(dt))
+        a, b0, b1 = tr.A, tr.b0, tr.b1
+        pos, vel = (
+            a[0, 0] * pos + a[0, 1] * vel + b0[0] * v[k] + b1[0] * v[k + 1],
+            a[1, 0] * pos + a[1, 1] * vel + b0[1] * v[k] + b1[1] * v[k + 1],
+        )
+        y[k + 1] = pos
+    return y

@@ -23,6 +23,7 @@ from ..dmp import DiscreteDMP, RhythmicDMP, dmp_from_state, dmp_state
 from ..dmp.fit import derivatives
 from .config import TrainConfig
 from .data import DEFAULT_LABEL, TrainingData, model_values
+from .rootmotion import DERIVED, heading, integrate
 
 DMP = DiscreteDMP | RhythmicDMP
 
@@ -179,15 +180,37 @@ class Model(ABC):
         """Generated values of the modelled channels, shape (T, C); see :meth:`rollout_latent`."""
         return self.decode(self.rollout_latent(label, **kwargs))
 
-    def complete(self, values: np.ndarray, label: str | None, *, name: str, fps: float) -> Motion:
-        """A motion of every skeleton channel: the modelled ones from ``values``, the others from the fill."""
+    def complete(
+        self, values: np.ndarray, label: str | None, *, name: str, fps: float, fill: np.ndarray | None = None
+    ) -> Motion:
+        """A motion of every skeleton channel: the modelled ones from ``values``, the others from the fill.
+
+        ``fill`` (F,) or (T, F) replaces the movement's stored fill (e.g. a blend of two).
+        """
         mv = self.movement(label)
         full = np.empty((values.shape[0], len(self.skeleton.channels)))
         index = self.skeleton.channel_index
-        full[:, [index[c] for c in self.channels]] = values
+        plain = [j for j, c in enumerate(self.channels) if c in index]
+        full[:, [index[self.channels[j]] for j in plain]] = values[:, plain]
         if self.fill_channels:
-            full[:, [index[c] for c in self.fill_channels]] = mv.fill
+            full[:, [index[c] for c in self.fill_channels]] = mv.fill if fill is None else fill
+        if DERIVED[0] in self.channels:
+            full = self._integrate_root(full, values, fps, name)
         return Motion(values=full, channels=self.skeleton.channels, fps=fps, skeleton=self.skeleton, name=name, label=mv.label)
+
+    def _integrate_root(self, full: np.ndarray, values: np.ndarray, fps: float, name: str) -> np.ndarray:
+        """Turn the learned body-frame speeds and yaw rate into root travel and heading."""
+        index = self.skeleton.channel_index
+        feats = np.stack([values[:, self.channels.index(c)] for c in DERIVED], axis=1)
+        still = Motion(values=full[:1], channels=self.skeleton.channels, fps=fps, skeleton=self.skeleton, name=name)
+        psi0 = float(heading(still)[0])
+        x, z, psi = integrate(feats, fps, x0=full[0, index["root.TX"]], z0=full[0, index["root.TZ"]], psi0=psi0)
+        full[:, index["root.TX"]] = x
+        full[:, index["root.TZ"]] = z
+        if "root.RY" in index:
+            turn = psi - psi0
+            full[:, index["root.RY"]] += np.degrees(turn) if self.skeleton.units.angle == "deg" else turn
+        return full
 
     def generate(
         self,

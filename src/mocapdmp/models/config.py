@@ -18,6 +18,8 @@ class TrainConfig:
     channels : names of bones, channels or groups to model; empty = the joint channels
     constant_threshold : std (angle unit) below which a channel counts as constant
     resample : frames per demonstration; default the median length of each label's
+    root : in-place (root height and rotation from the training data, no travel) or
+        learned (root height, body-frame speeds and yaw rate modelled, integrated on output)
 
     DMP
     ---
@@ -43,6 +45,7 @@ class TrainConfig:
     channels: tuple[str, ...] = ()
     constant_threshold: float = 1e-3
     resample: int | None = None
+    root: str = "in-place"
     n_bases: int = 40
     fit: str = "rollout"
     width: str = "spacing"

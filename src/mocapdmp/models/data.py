@@ -12,10 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.channels import joint_channels, resolve_channels
-from ..core.errors import DataError, SkeletonMismatchError
+from ..core.errors import DataError, SkeletonMismatchError, UnknownNameError
 from ..core.motion import Motion, resample_values, unwrap_angles
 from ..core.skeleton import Skeleton
 from .config import TrainConfig
+from .rootmotion import DERIVED, ROOT_MODES, root_features
 
 DEFAULT_LABEL = "movement"
 
@@ -70,7 +71,20 @@ def angle_period(skeleton: Skeleton) -> float:
 
 
 def model_values(motion: Motion, channels: Sequence[str]) -> np.ndarray:
-    """A motion's values of ``channels``, unwrapped along time, shape (n_frames, len(channels))."""
+    """A motion's values of ``channels``, unwrapped along time, shape (n_frames, len(channels)).
+
+    Derived root channels (:data:`mocapdmp.models.rootmotion.DERIVED`) are
+    computed from the root's translation and rotation.
+    """
+    derived = [c for c in channels if c in DERIVED]
+    if derived:
+        plain = [c for c in channels if c not in DERIVED]
+        base = model_values(motion, plain) if plain else np.zeros((motion.n_frames, 0))
+        feats = root_features(motion)
+        out = np.empty((motion.n_frames, len(channels)))
+        for j, c in enumerate(channels):
+            out[:, j] = feats[:, DERIVED.index(c)] if c in DERIVED else base[:, plain.index(c)]
+        return out
     missing = [c for c in channels if c not in motion.channels]
     if missing:
         raise SkeletonMismatchError(
@@ -122,6 +136,13 @@ def prepare(motions: Sequence[Motion], config: TrainConfig) -> TrainingData:
         channels = joint_channels([m.values for m in prepared], first.channels, threshold=config.constant_threshold)
     if not channels:
         raise DataError("no channel to model: every channel is constant or the root")
+    if config.root not in ROOT_MODES:
+        raise UnknownNameError("root mode", config.root, ROOT_MODES)
+    if config.root == "learned":
+        needed = [c for c in ("root.TX", "root.TY", "root.TZ") if c not in first.channels]
+        if needed:
+            raise DataError(f"--root learned needs the root's translation channels; the motions lack {', '.join(needed)}")
+        channels = tuple(c for c in channels if c != "root.TY") + ("root.TY", *DERIVED)
     fill_channels = tuple(c for c in first.channels if c not in channels)
 
     by_label: dict[str, list[Motion]] = {}

@@ -31,10 +31,8 @@ from ..core.errors import ConfigError
 from ..dmp import DiscreteDMP
 from ..nn import LatentDMP
 from .base import Model
-from .basic import BasicDMPModel
-from .impute import fill_pca
+from .decoding import Decoder, bases_per_second
 from .neural import NeuralModel
-from .pca import PCADMPModel
 
 
 def reconstruct_dae(model: Model, values: np.ndarray, observed: np.ndarray, dt: float | None = None) -> np.ndarray:
@@ -42,43 +40,6 @@ def reconstruct_dae(model: Model, values: np.ndarray, observed: np.ndarray, dt: 
     if not isinstance(model, NeuralModel):
         raise ConfigError(f"method dae needs an autoencoder model (ae, aedmp-observer, aedmp); this is a {model.kind} model")
     return np.where(observed, values, model.reconstruct_values(np.where(observed, values, np.nan), observed))
-
-
-def _bases_per_second(model: Model) -> float:
-    rates = [mv.dmp.n_bases / max((mv.dmp.n_frames_ - 1) * mv.dt, 1e-9) for mv in model.movements.values()]
-    return float(np.mean(rates)) if rates else 13.0
-
-
-class _Decoder:
-    """The model's decoder in torch, from latent ``Z`` (T, K) to normalised channels (T, C)."""
-
-    def __init__(self, model: Model) -> None:
-        self.model = model
-        if isinstance(model, NeuralModel):
-            self.mean, self.std = model.mean_, model.std_
-            self.net = model._net()
-            self.fn = lambda z: self.net.decode(z)
-        elif isinstance(model, PCADMPModel):
-            self.mean, self.std = model.mean_, model.std_
-            comps = torch.as_tensor(model.components_, dtype=torch.float32)
-            self.fn = lambda z: z @ comps
-        elif isinstance(model, BasicDMPModel):
-            frames = model.training_frames
-            if frames is None:
-                raise ConfigError("method latent on a dmp model needs the training frames in the checkpoint")
-            self.mean = frames.mean(axis=0)
-            self.std = np.maximum(frames.std(axis=0), 1e-6)
-            self.fn = lambda z: z
-        else:  # pragma: no cover - every registered kind is handled above
-            raise ConfigError(f"method latent does not support {model.kind} models")
-
-    def encode_start(self, values: np.ndarray, observed: np.ndarray) -> np.ndarray:
-        if isinstance(self.model, NeuralModel):
-            return self.model.encode(np.where(observed, values, np.nan), observed)
-        filled = values if observed.all() else fill_pca(values, observed, self.model.training_frames)
-        if isinstance(self.model, BasicDMPModel):
-            return (filled - self.mean) / self.std
-        return self.model.encode(filled)
 
 
 def fourier_design(n_frames: int, dt: float, period: float, harmonics: int) -> np.ndarray:
@@ -138,7 +99,7 @@ def reconstruct_latent(
         L-BFGS iterations.
     """
     T = values.shape[0]
-    dec = _Decoder(model)
+    dec = Decoder(model)
     z_start = dec.encode_start(values, observed)
     xn = np.where(observed, (values - dec.mean) / dec.std, 0.0)
     w = dec.std**2 / np.mean(dec.std**2)
@@ -163,7 +124,7 @@ def reconstruct_latent(
             basis = rdmp.setup(T, dt)
             sysd = rdmp.system
         else:
-            n_bases = int(np.clip(round(_bases_per_second(model) * (T - 1) * dt), 4, max(4, T // 2)))
+            n_bases = int(np.clip(round(bases_per_second(model) * (T - 1) * dt), 4, max(4, T // 2)))
             ddmp = DiscreteDMP(n_bases=n_bases)
             basis = ddmp.setup(T, dt)
             sysd = ddmp.system

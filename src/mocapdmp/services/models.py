@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -18,6 +18,8 @@ from ..core.progress import Progress
 from ..io import read_checkpoint, write_checkpoint
 from ..io.atomic import check_writable
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
+from ..models.data import model_values
+from ..models.generation import GoalSolution
 
 
 @dataclass(frozen=True)
@@ -112,12 +114,15 @@ def save_model(model: Model, path: str | PathLike[str], *, force: bool = False) 
 
 @dataclass(frozen=True)
 class MotionScore:
+    """Free-rollout error of one motion: angle channels in degrees, others (root height, speeds) in their units."""
+
     name: str
     label: str
     frames: int
     rmse_deg: dict[str, float]
     mean_rmse_deg: float
     max_rmse_deg: float
+    rmse_other: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -135,6 +140,7 @@ class Evaluation:
                     "mean_rmse_deg": s.mean_rmse_deg,
                     "max_rmse_deg": s.max_rmse_deg,
                     "frames": s.frames,
+                    **({"rmse_other": s.rmse_other} if s.rmse_other else {}),
                 }
                 for s in self.motions
             },
@@ -142,9 +148,14 @@ class Evaluation:
         }
 
 
+def is_angle(channel: str) -> bool:
+    """Whether a channel is a rotation (rx, ry, rz; the root's RX, RY, RZ)."""
+    return channel.split(".", 1)[1].lower() in ("rx", "ry", "rz")
+
+
 def to_degrees(values: np.ndarray, model: Model) -> np.ndarray:
     if model.skeleton.units.angle == "rad":
-        rot = np.array([c.split(".", 1)[1].lower() in ("rx", "ry", "rz") for c in model.channels])
+        rot = np.array([is_angle(c) for c in model.channels])
         values = values.copy()
         values[..., rot] = np.degrees(values[..., rot])
     return values
@@ -168,11 +179,13 @@ def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> E
         rep = model.reproduce(m, goal=goal)
         notes.extend(rep.notes)
         rmse = per_channel_rmse(to_degrees(rep.truth, model), to_degrees(rep.generated, model))
+        angles = {c: float(v) for c, v in zip(rep.channels, rmse) if is_angle(c)}
+        others = {c: float(v) for c, v in zip(rep.channels, rmse) if not is_angle(c)}
+        values = np.array(list(angles.values()))
         scores.append(
             MotionScore(
-                name=m.name, label=rep.label, frames=int(rep.truth.shape[0]),
-                rmse_deg={c: float(v) for c, v in zip(rep.channels, rmse)},
-                mean_rmse_deg=float(rmse.mean()), max_rmse_deg=float(rmse.max()),
+                name=m.name, label=rep.label, frames=int(rep.truth.shape[0]), rmse_deg=angles,
+                mean_rmse_deg=float(values.mean()), max_rmse_deg=float(values.max()), rmse_other=others,
             )  # fmt: skip
         )
     return Evaluation(
@@ -182,8 +195,44 @@ def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> E
 
 @dataclass(frozen=True)
 class GenerateResult:
+    """A generated motion, where it was written, and the goal solver's report (if a goal was requested)."""
+
     motion: Motion
     path: Path
+    goal: GoalSolution | None = None
+    start: str | None = None
+
+
+def start_state(model: Model, start_from: str | None, *, asf: Any = None, fps: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(z0, zd0)`` from another movement's stored start (a label) or a motion's first frames."""
+    if start_from is None:
+        return None
+    if start_from in model.movements:
+        dmp = model.movements[start_from].dmp
+        return dmp.y0_, dmp.yd0_
+    from .inputs import load_motion
+
+    motion = load_motion(start_from, asf=asf, fps=fps)
+    if abs(motion.fps - model.fps) > 1e-9 * model.fps:
+        motion = motion.resample(fps=model.fps)
+    _, z0, zd0, _ = model.encode_state(model_values(motion, model.channels), 1.0 / model.fps)
+    return z0, zd0
+
+
+def goal_pose(
+    model: Model, *, goal_from: str | None = None, goal: dict[str, float] | None = None, asf: Any = None, fps: float | None = None
+) -> dict[str, float]:
+    """The requested goal pose: every modelled angle of a motion's last frame, and/or single channels."""
+    pose: dict[str, float] = {}
+    if goal_from is not None:
+        from .inputs import load_motion
+
+        motion = load_motion(goal_from, asf=asf, fps=fps)
+        last = model_values(motion, model.channels)[-1]
+        pose.update({c: float(v) for c, v in zip(model.channels, last) if is_angle(c)})
+    if goal:
+        pose.update(goal)
+    return pose
 
 
 def generate_to_file(
@@ -194,12 +243,103 @@ def generate_to_file(
     frames: int | None = None,
     tau: float | None = None,
     cycles: float | None = None,
+    start_from: str | None = None,
+    goal_from: str | None = None,
+    goal: dict[str, float] | None = None,
     name: str | None = None,
+    asf: Any = None,
+    fps: float | None = None,
     force: bool = False,
 ) -> GenerateResult:
-    """Generate a complete motion and write it (AMC or dataset file)."""
+    """Generate a complete motion and write it (AMC or dataset file).
+
+    Parameters
+    ----------
+    start_from
+        Start from another movement's stored state (a label) or a motion's first frames.
+    goal_from, goal
+        A goal pose in joint space (a motion's last frame, and/or channel values in degrees);
+        solved for the latent goal whose decoding matches it best.
+    """
+    from ..models.generation import solve_goal
     from .outputs import check_motion_output, write_motion_output
 
     check_motion_output(out)
-    motion = model.generate(label, frames=frames, tau=tau, cycles=cycles, name=name)
-    return GenerateResult(motion=motion, path=write_motion_output(motion, out, force=force))
+    mv = model.movement(label)
+    start = start_state(model, start_from, asf=asf, fps=fps)
+    solution = None
+    pose = goal_pose(model, goal_from=goal_from, goal=goal, asf=asf, fps=fps)
+    if pose:
+        solution = solve_goal(model, mv.label, pose)
+    motion = model.generate(
+        mv.label, frames=frames, tau=tau, cycles=cycles, start=start,
+        goal=None if solution is None else solution.goal, name=name,
+    )  # fmt: skip
+    return GenerateResult(motion=motion, path=write_motion_output(motion, out, force=force), goal=solution, start=start_from)
+
+
+@dataclass(frozen=True)
+class InterpolateResult:
+    motion: Motion
+    path: Path
+    eta: np.ndarray
+    from_label: str
+    to_label: str
+
+
+def interpolate_to_file(
+    model: Model,
+    out: str | PathLike[str],
+    *,
+    from_label: str,
+    to_label: str,
+    center: float | None = None,
+    steepness: float = 0.2,
+    frames: int | None = None,
+    eta: float | None = None,
+    reverse: bool = False,
+    name: str | None = None,
+    force: bool = False,
+) -> InterpolateResult:
+    """A transition from one movement to another (or a fixed blend), decoded and written."""
+    from ..models.generation import blend
+    from .outputs import check_motion_output, write_motion_output
+
+    check_motion_output(out)
+    if reverse:
+        from_label, to_label = to_label, from_label
+    b = blend(model, from_label, to_label, frames=frames, center=center, steepness=steepness, eta=eta)
+    values = model.decode(b.z)
+    motion = model.complete(values, b.from_label, name=name or f"{b.from_label}-to-{b.to_label}", fps=b.fps, fill=b.fill)
+    return InterpolateResult(
+        motion=motion, path=write_motion_output(motion, out, force=force), eta=b.eta,
+        from_label=b.from_label, to_label=b.to_label,
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BVHResult:
+    path: Path
+    frames: int
+    fps: float
+    scale: float
+
+
+def export_bvh(
+    motion: Motion, out: str | PathLike[str], *, scale: float | str = 1.0, force: bool = False
+) -> BVHResult:
+    """Write a complete motion as BVH; ``scale`` a factor on lengths, or ``metres``."""
+    from ..io.bvh import metres_per_unit, write_bvh
+
+    if isinstance(scale, str):
+        if scale not in ("metres", "meters"):
+            try:
+                scale = float(scale)
+            except ValueError:
+                raise ConfigError(f"--scale: expected a number or 'metres', got {scale!r}") from None
+        else:
+            scale = metres_per_unit(motion.skeleton.units.length)
+    if not np.isfinite(scale) or scale <= 0:
+        raise ConfigError(f"--scale must be positive, got {scale}")
+    path = write_bvh(motion, out, scale=float(scale), force=force)
+    return BVHResult(path=path, frames=motion.n_frames, fps=motion.fps, scale=float(scale))

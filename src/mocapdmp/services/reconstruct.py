@@ -15,6 +15,7 @@ from ..core.errors import ConfigError, DataError, SkeletonMismatchError, Unknown
 from ..core.motion import Motion, resample_values
 from ..models import Model
 from ..models.data import model_values
+from ..models.rootmotion import DERIVED
 from ..models.impute import fill_interp, fill_mean, fill_nearest, fill_pca
 from ..models.reconstruction import reconstruct_dae, reconstruct_latent
 
@@ -153,7 +154,7 @@ def reconstruct(
         raise UnknownNameError("method", method, METHODS)
     if not motion.skeleton.same_structure(model.skeleton):
         raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
-    absent = [c for c in model.channels if c not in motion.channels]
+    absent = [c for c in model.channels if c not in motion.channels and c not in DERIVED]
     if absent:
         raise SkeletonMismatchError(
             f"motion {motion.name!r} lacks {len(absent)} of the model's channels (e.g. {', '.join(absent[:4])})"
@@ -174,8 +175,14 @@ def reconstruct(
     if observed.all():
         notes.append("nothing is missing: the motion is returned as it came in")
 
-    model_idx = [motion.channels.index(c) for c in model.channels]
-    obs_m = observed[:, model_idx]
+    plain = [j for j, c in enumerate(model.channels) if c not in DERIVED]
+    model_idx = [motion.channels.index(model.channels[j]) for j in plain]
+    obs_m = np.ones((n, len(model.channels)), dtype=bool)
+    obs_m[:, plain] = observed[:, model_idx]
+    derived = [j for j, c in enumerate(model.channels) if c in DERIVED]
+    if derived:  # root speeds and yaw rate are known where the root's translation and rotation are
+        root_cols = [motion.channels.index(c) for c in ("root.TX", "root.TZ") if c in motion.channels]
+        obs_m[:, derived] = observed[:, root_cols].all(axis=1, keepdims=True)
     if not obs_m.any():
         raise DataError(f"every modelled value of {motion.name!r} is missing: there is nothing to reconstruct from")
     vals_m = model_values(motion.replace(values=values), model.channels)
@@ -196,7 +203,7 @@ def reconstruct(
             raise DataError(f"method {method} left values unfilled")
 
     out = values.copy()
-    out[:, model_idx] = np.where(obs_m, values[:, model_idx], filled_m)
+    out[:, model_idx] = np.where(obs_m[:, plain], values[:, model_idx], filled_m[:, plain])
     # missing channels the model does not model (root, near-constant bones): the stored values
     fill_idx = [i for i, c in enumerate(motion.channels) if c not in model.channels and not observed[:, i].all()]
     if fill_idx:

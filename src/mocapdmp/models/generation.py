@@ -1,0 +1,191 @@
+"""Generation beyond a plain rollout: a goal pose solved in latent space, and blends of two movements."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from ..core.errors import ConfigError, DataError, UnknownNameError
+from ..dmp import DiscreteDMP, RhythmicDMP, canonical_phase, rollout_varying
+from .base import Model
+from .decoding import Decoder
+
+
+def stored_goal(model: Model, label: str | None) -> np.ndarray:
+    dmp = model.movement(label).dmp
+    return dmp.anchor_ if isinstance(dmp, RhythmicDMP) else dmp.goal_
+
+
+@dataclass(frozen=True)
+class GoalSolution:
+    """A latent goal whose decoding matches a requested joint-space pose.
+
+    Attributes
+    ----------
+    goal : ndarray, shape (K,)
+        The goal in the model's DMP space.
+    channels : tuple of str
+        The channels the pose specified.
+    target : ndarray
+        Their requested values (degrees).
+    residual_deg : float
+        RMS difference between the decoded goal and the request over those channels.
+    unmodified_residual_deg : float
+        The same for the movement's stored goal: how far the request was.
+    """
+
+    goal: np.ndarray
+    channels: tuple[str, ...]
+    target: np.ndarray
+    residual_deg: float
+    unmodified_residual_deg: float
+
+
+def solve_goal(
+    model: Model, label: str | None, pose: dict[str, float], *, ridge: float = 1e-4, iterations: int = 200
+) -> GoalSolution:
+    """The latent goal whose decoding best matches ``pose`` (channel -> value) on its channels.
+
+    Moving a goal in joint space has no effect through an autoencoder unless
+    it is carried into the latent space; this finds the latent goal by
+    minimising the decoded pose's error on the requested channels (a little
+    ridge towards the stored goal keeps the other channels sensible), with
+    L-BFGS through the decoder.
+    """
+    if not pose:
+        raise ConfigError("no goal pose given")
+    unknown = [c for c in pose if c not in model.channels]
+    if unknown:
+        raise UnknownNameError("modelled channel", unknown[0], model.channels)
+    g0 = np.asarray(stored_goal(model, label), dtype=np.float64)
+    dec = Decoder(model)
+    idx = [model.channels.index(c) for c in pose]
+    target = np.array([pose[c] for c in pose], dtype=np.float64)
+    tn = torch.as_tensor((target - dec.mean[idx]) / dec.std[idx], dtype=torch.float32)
+    w = torch.as_tensor(dec.std[idx] ** 2 / np.mean(dec.std[idx] ** 2), dtype=torch.float32)
+    g = torch.nn.Parameter(torch.as_tensor(g0, dtype=torch.float32))
+    g0_t = torch.as_tensor(g0, dtype=torch.float32)
+    scale = float(np.var(g0)) + 1e-9
+    opt = torch.optim.LBFGS([g], lr=1.0, max_iter=iterations, tolerance_change=1e-12, line_search_fn="strong_wolfe")
+
+    def closure() -> torch.Tensor:
+        opt.zero_grad()
+        out = dec.fn(g[None])[0]
+        loss = ((out[idx] - tn).square() * w).mean() + ridge * (g - g0_t).square().mean() / scale
+        loss.backward()
+        return loss
+
+    opt.step(closure)
+    goal = g.detach().double().numpy()
+
+    def residual(z: np.ndarray) -> float:
+        return float(np.sqrt(np.mean((model.decode(z[None])[0][idx] - target) ** 2)))
+
+    return GoalSolution(
+        goal=goal, channels=tuple(pose), target=target, residual_deg=residual(goal), unmodified_residual_deg=residual(g0)
+    )
+
+
+def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:
+    """``eta(t) = 1 / (1 + exp(-M (t - center)))`` at frames ``t = 0..n_frames-1`` (the research's eq. 3.37)."""
+    if steepness <= 0:
+        raise ConfigError(f"--steepness must be positive, got {steepness}")
+    if not 0 <= center < n_frames:
+        raise ConfigError(f"--center {center:g} is outside the {n_frames} frames (0 to {n_frames - 1})")
+    t = np.arange(n_frames, dtype=np.float64)
+    return 1.0 / (1.0 + np.exp(-steepness * (t - center)))
+
+
+@dataclass(frozen=True)
+class Blend:
+    """A transition between two movements, in the model's DMP space."""
+
+    z: np.ndarray
+    eta: np.ndarray
+    fill: np.ndarray
+    fps: float
+    from_label: str
+    to_label: str
+
+
+def blend(
+    model: Model,
+    from_label: str,
+    to_label: str,
+    *,
+    frames: int | None = None,
+    center: float | None = None,
+    steepness: float = 0.2,
+    eta: float | None = None,
+) -> Blend:
+    """Roll out a transition from one movement to another (the research's eqs. 3.37-3.42).
+
+    With ``eta(t)`` from :func:`eta_schedule` (or the constant ``eta``), the
+    forcing weights ``w*(t) = (1 - eta) w_from + eta w_to`` and the goal
+    ``g*(t)`` likewise vary over time, and so do the start state's blend and
+    the temporal scaling (the two movements' speeds differ).
+
+    Rhythmic movements blend their frequencies too and share one phase, so
+    the result can walk on into a run for any number of frames. Discrete
+    movements are time-normalised: each DMP is evaluated at the same
+    fraction of its own duration, as in the research (which resampled both
+    to 100 frames).
+    """
+    if len(model.movements) < 2:
+        raise ConfigError(f"interpolate needs a model with two movements; this one knows only {', '.join(model.labels)}")
+    a, b = model.movement(from_label), model.movement(to_label)
+    if a.label == b.label:
+        raise ConfigError(f"--from and --to are both {a.label!r}: choose two different movements")
+    if type(a.dmp) is not type(b.dmp):
+        raise DataError("cannot blend a rhythmic movement with a discrete one")
+    if eta is not None and not 0.0 <= eta <= 1.0:
+        raise ConfigError(f"--eta must be between 0 and 1, got {eta}")
+    dt = a.dt
+    if isinstance(a.dmp, RhythmicDMP):
+        assert isinstance(b.dmp, RhythmicDMP)
+        if a.dmp.n_bases != b.dmp.n_bases or a.dmp.h_ != b.dmp.h_:
+            raise DataError("the two movements' rhythmic DMPs have different bases")
+        default = a.dmp.n_frames_
+    else:
+        default = max(a.dmp.n_frames_, b.dmp.n_frames_)
+    if frames is None:
+        frames = max(default, int(2 * center) + 1) if center is not None and eta is None else default
+    if frames < 2:
+        raise ConfigError(f"--frames must be at least 2, got {frames}")
+    if eta is not None:
+        e = np.full(frames, float(eta))
+    else:
+        e = eta_schedule(frames, float(frames / 2 if center is None else center), steepness)
+    ec = e[:, None]
+    goal = (1 - ec) * stored_goal(model, a.label) + ec * stored_goal(model, b.label)
+    y0 = (1 - e[0]) * a.dmp.y0_ + e[0] * b.dmp.y0_
+    if isinstance(a.dmp, RhythmicDMP):
+        assert isinstance(b.dmp, RhythmicDMP)
+        omega = (1 - e) * (2 * np.pi / a.dmp.period_) + e * (2 * np.pi / b.dmp.period_)
+        phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * dt)])
+        basis = a.dmp._basis(phi)
+        w = (1 - e)[:, None, None] * a.dmp.weights_ + e[:, None, None] * b.dmp.weights_
+        force = np.einsum("tn,tnk->tk", basis, w)
+        taus = 1.0 / omega
+        yd0 = (1 - e[0]) * a.dmp.yd0_ + e[0] * b.dmp.yd0_
+        alpha, beta = a.dmp.alpha, a.dmp.beta_
+    else:
+        assert isinstance(a.dmp, DiscreteDMP) and isinstance(b.dmp, DiscreteDMP)
+        D_out = (frames - 1) * dt
+        forces, tau_l, vel = [], [], []
+        for mv in (a, b):
+            D = (mv.dmp.n_frames_ - 1) * mv.dmp.dt_
+            tau = D_out / D
+            s = canonical_phase(frames, dt, alpha_s=mv.dmp.alpha_s, tau=tau)
+            forces.append(mv.dmp.forcing(s))
+            tau_l.append(tau)
+            vel.append(mv.dmp.yd0_ / tau)
+        force = (1 - ec) * forces[0] + ec * forces[1]
+        taus = (1 - e) * tau_l[0] + e * tau_l[1]
+        yd0 = (1 - e[0]) * vel[0] + e[0] * vel[1]
+        alpha, beta = a.dmp.alpha, a.dmp.beta_
+    z = rollout_varying(y0, yd0, goal, force, taus, dt=dt, alpha=alpha, beta=beta)
+    fill = (1 - ec) * a.fill + ec * b.fill
+    return Blend(z=z, eta=e, fill=fill, fps=1.0 / dt, from_label=a.label, to_label=b.label)
