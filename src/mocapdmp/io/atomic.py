@@ -27,7 +27,9 @@ def check_writable(path: Path, *, force: bool) -> None:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], *, force: bool = False, copy_existing: bool = False) -> Iterator[Path]:
+def atomic_path(
+    path: str | os.PathLike[str], *, force: bool = False, copy_existing: bool = False, keep_suffix: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it replaces ``path``.
 
     Parameters
@@ -40,6 +42,9 @@ def atomic_path(path: str | os.PathLike[str], *, force: bool = False, copy_exist
     copy_existing
         Start the temporary file as a copy of ``path`` (to add to a file
         without risking it).
+    keep_suffix
+        Give the temporary file the final file's suffix (for writers that
+        choose the format by it, such as matplotlib's).
     """
     final = Path(path)
     if copy_existing:
@@ -49,7 +54,8 @@ def atomic_path(path: str | os.PathLike[str], *, force: bool = False, copy_exist
             raise MocapDmpError(f"folder {str(final.parent)!r} does not exist", path=final)
     else:
         check_writable(final, force=force)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".tmp", dir=final.parent)
+    suffix = final.suffix if keep_suffix else ".tmp"
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=suffix, dir=final.parent)
     os.close(fd)
     tmp = Path(tmp_name)
     try:

@@ -1,0 +1,67 @@
+"""Commands that show results: plot, render."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from ._common import command, out
+from .app import ForceOption, app
+from .models_cmds import AsfOption, FpsInOption, split_names
+
+
+@app.command("plot")
+@command
+def plot_cmd(
+    kind: Annotated[str, typer.Argument(help="loss, rmse, joints, forcing, latent, interpolation or reconstruction.")],
+    model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
+    data: Annotated[Optional[list[str]], typer.Argument(help="Motions: DATA.h5, DATA.h5:MOTION or AMC files.")] = None,
+    out_path: Annotated[Path, typer.Option("--out", help="FIG.png, FIG.pdf or FIG.svg.")] = Path("figure.png"),
+    motion: Annotated[Optional[str], typer.Option("--motion", help="The motion to show (default: the first).")] = None,
+    channel: Annotated[Optional[str], typer.Option("--channel", help="The channel to show (joints, reconstruction).")] = None,
+    from_label: Annotated[Optional[str], typer.Option("--from", help="interpolation: from this movement.")] = None,
+    to_label: Annotated[Optional[str], typer.Option("--to", help="interpolation: to this movement.")] = None,
+    center: Annotated[Optional[float], typer.Option("--center", help="interpolation: the blend's centre frame.")] = None,
+    missing: Annotated[Optional[list[str]], typer.Option("--missing", help="reconstruction: what is missing.")] = None,
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
+    asf: AsfOption = None,
+    fps: FpsInOption = None,
+    force: ForceOption = False,
+) -> None:
+    """Draw one of the research's figures for a model (and motions)."""
+    from ..services import load_model, load_motions
+    from ..services.figures import PlotRequest, plot_to_file
+
+    model = load_model(model_path)
+    motions = load_motions(data, asf=asf, fps=fps, label=label) if data else ()
+    request = PlotRequest(
+        model=model, model_name=model_path.name, motions=motions, motion=motion, channel=channel,
+        from_label=from_label, to_label=to_label, center=center, missing=split_names(missing),
+    )  # fmt: skip
+    path = plot_to_file(kind, request, out_path, force=force)
+    out.print(f"wrote {path}")
+
+
+@app.command("render")
+@command
+def render_cmd(
+    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps) or FILE.h5:MOTION.")],
+    out_path: Annotated[Path, typer.Option("--out", help="walk.gif, walk.mp4 (needs ffmpeg) or walk.png (filmstrip).")],
+    compare: Annotated[Optional[str], typer.Option("--compare", help="A second motion drawn beside the first.")] = None,
+    highlight: Annotated[Optional[list[str]], typer.Option("--highlight", help="Bones or groups drawn in red.")] = None,
+    view: Annotated[str, typer.Option("--view", help="side, front or 3d.")] = "side",
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
+    asf: AsfOption = None,
+    fps: FpsInOption = None,
+    force: ForceOption = False,
+) -> None:
+    """A stick-figure animation of a motion, feet on the floor."""
+    from ..services import load_motion
+    from ..services.figures import render_to_file
+
+    m = load_motion(input_path, asf=asf, fps=fps, label=label)
+    other = load_motion(compare, asf=asf, fps=fps) if compare else None
+    path = render_to_file(m, out_path, compare=other, highlight=split_names(highlight), view=view, force=force)
+    out.print(f"wrote {path} ({m.n_frames} frames at {m.fps:g} fps)")

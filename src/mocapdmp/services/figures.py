@@ -1,0 +1,235 @@
+"""Figures and renders of models and motions (``mocapdmp plot``, ``mocapdmp render``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.channels import resolve_channels
+from ..core.errors import ConfigError, DataError, UnknownNameError
+from ..core.kinematics import forward_kinematics
+from ..core.motion import Motion
+from ..io.atomic import atomic_path
+from ..models import Model
+from ..models.data import model_values
+from ..plots import (
+    new_figure,
+    plot_forcing,
+    plot_interpolation,
+    plot_joints,
+    plot_latent,
+    plot_loss,
+    plot_reconstruction,
+    plot_rmse,
+    render_motion,
+)
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+@dataclass(frozen=True)
+class PlotRequest:
+    """What a figure shows: the model, optionally motions, one of them, a channel, and kind-specific settings."""
+
+    model: Model
+    model_name: str
+    motions: tuple[Motion, ...] = ()
+    motion: str | None = None
+    channel: str | None = None
+    from_label: str | None = None
+    to_label: str | None = None
+    center: float | None = None
+    missing: tuple[str, ...] = ()
+
+    def pick(self) -> Motion:
+        if not self.motions:
+            raise ConfigError("this figure needs motions: give DATA.h5 (or an AMC file) after the model")
+        if self.motion is None:
+            return self.motions[0]
+        for m in self.motions:
+            if m.name == self.motion:
+                return m
+        raise UnknownNameError("motion", self.motion, [m.name for m in self.motions])
+
+    def pick_channel(self, default: str) -> str:
+        channel = self.channel or default
+        if channel not in self.model.channels:
+            raise UnknownNameError("modelled channel", channel, self.model.channels)
+        return channel
+
+
+def _loss(req: PlotRequest):  # type: ignore[no-untyped-def]
+    if not req.model.history:
+        raise DataError(f"{req.model_name}: a {req.model.kind} model has no training history to plot")
+    fig = new_figure()
+    plot_loss(fig.subplots(), req.model.history, f"training loss: {req.model_name} ({req.model.kind})")
+    return fig
+
+
+def _rmse(req: PlotRequest):  # type: ignore[no-untyped-def]
+    from .models import evaluate
+
+    m = req.pick()
+    score = evaluate(req.model, [m]).motions[0]
+    fig = new_figure(10, 4.5)
+    plot_rmse(fig.subplots(), score.rmse_deg, f"rollout RMSE per channel: {req.model_name} on {m.name}")
+    return fig
+
+
+def _joints(req: PlotRequest):  # type: ignore[no-untyped-def]
+    m = req.pick()
+    rep = req.model.reproduce(m)
+    channel = req.pick_channel("rtibia.rx" if "rtibia.rx" in req.model.channels else req.model.channels[0])
+    j = req.model.channels.index(channel)
+    fig = new_figure()
+    plot_joints(fig.subplots(), rep.fps, rep.truth[:, j], rep.generated[:, j], channel,
+                f"{channel}: {m.name} and the {req.model.kind} model's rollout ({req.model_name})")  # fmt: skip
+    return fig
+
+
+def _forcing(req: PlotRequest):  # type: ignore[no-untyped-def]
+    from ..dmp import RhythmicDMP, target_force
+
+    m = req.pick()
+    label = req.model.label_for(m)
+    mv = req.model.movement(label)
+    dmp = mv.dmp
+    if abs(m.fps - mv.fps) > 1e-9 * mv.fps:
+        m = m.resample(fps=mv.fps)
+    z = req.model.encode(model_values(m, req.model.channels))
+    T = z.shape[0]
+    if isinstance(dmp, RhythmicDMP):
+        goal = z.mean(axis=0)
+        f_target = target_force(z, mv.dt, alpha=dmp.alpha, beta=dmp.beta_, tau=dmp.tau_, goal=goal)
+        learned = dmp.forcing(dmp.phase(T))
+    else:
+        from ..dmp import canonical_phase
+
+        tau = (T - 1) / (dmp.n_frames_ - 1)
+        f_target = target_force(z, mv.dt, alpha=dmp.alpha, beta=dmp.beta_, tau=tau)
+        learned = dmp.forcing(canonical_phase(T, mv.dt, alpha_s=dmp.alpha_s, tau=tau))
+    K = min(z.shape[1], 5)
+    fig = new_figure(8, 1.6 * K + 1)
+    axes = fig.subplots(K, 1, sharex=True, squeeze=False)[:, 0]
+    plot_forcing(list(axes), mv.fps, f_target[:, :K], learned[:, :K],
+                 f"forcing term, {label}: target of {m.name} against the learned one ({req.model_name})")  # fmt: skip
+    return fig
+
+
+def _latent(req: PlotRequest):  # type: ignore[no-untyped-def]
+    if not req.motions:
+        raise ConfigError("the latent figure needs motions: give DATA.h5 after the model")
+    by_label: dict[str, list[np.ndarray]] = {}
+    for m in req.motions:
+        by_label.setdefault(m.label or m.name, []).append(req.model.encode(model_values(m, req.model.channels)))
+    latents = {k: np.concatenate(v) for k, v in by_label.items()}
+    K = next(iter(latents.values())).shape[1]
+    if K > 8:
+        latents = {k: v[:, :8] for k, v in latents.items()}
+        K = 8
+    fig = new_figure(1.6 * K + 1, 1.6 * K + 1)
+    plot_latent(fig, latents, f"latent space of {req.model_name} ({req.model.kind}), by movement")
+    return fig
+
+
+def _interpolation(req: PlotRequest):  # type: ignore[no-untyped-def]
+    from ..models.generation import blend
+
+    labels = req.model.labels
+    if len(labels) < 2:
+        raise ConfigError(f"the interpolation figure needs a model with two movements; {req.model_name} knows {', '.join(labels)}")
+    a, b = req.from_label or labels[0], req.to_label or labels[1]
+    bl = blend(req.model, a, b, center=req.center)
+    fig = new_figure(8, 5)
+    axes = fig.subplots(2, 1, sharex=True)
+    plot_interpolation(list(axes), bl.fps, bl.eta, bl.z, f"{a} to {b}: eta and the latent path ({req.model_name})")
+    return fig
+
+
+def _reconstruction(req: PlotRequest):  # type: ignore[no-untyped-def]
+    from .reconstruct import reconstruct
+
+    m = req.pick()
+    channel = req.pick_channel("rtibia.rx" if "rtibia.rx" in req.model.channels else req.model.channels[0])
+    missing = req.missing or (channel.split(".")[0],)
+    chans = resolve_channels(list(missing), m.skeleton, among=m.channels)
+    if channel not in chans:
+        chans = (*chans, channel)
+    n = m.n_frames
+    r = reconstruct(req.model, m, missing=chans, frames=(n // 2, n))
+    j = m.channels.index(channel)
+    miss = np.zeros(n, dtype=bool)
+    miss[n // 2 :] = True
+    fig = new_figure(8, 5)
+    axes = fig.subplots(2, 1, sharex=True)
+    plot_reconstruction(list(axes), m.fps, m.values[:, j], r.motion.values[:, j], miss, channel,
+                        f"{channel} of {m.name} missing in the second half, {r.method} ({req.model_name}): "
+                        f"RMS {r.rmse_deg[channel]:.2f} deg")  # fmt: skip
+    return fig
+
+
+PLOTS: dict[str, Callable[[PlotRequest], Any]] = {
+    "loss": _loss,
+    "rmse": _rmse,
+    "joints": _joints,
+    "forcing": _forcing,
+    "latent": _latent,
+    "interpolation": _interpolation,
+    "reconstruction": _reconstruction,
+}
+"""Figure kinds (``mocapdmp plot KIND``)."""
+
+
+def plot_to_file(kind: str, request: PlotRequest, out: str | PathLike[str], *, force: bool = False) -> Path:
+    """Draw figure ``kind`` and save it (PNG, PDF or SVG by the suffix), atomically."""
+    if kind not in PLOTS:
+        raise UnknownNameError("figure kind", kind, PLOTS)
+    path = Path(out)
+    if path.suffix.lower() not in FIGURE_SUFFIXES:
+        raise ConfigError(f"--out {path}: expected a file ending in {', '.join(FIGURE_SUFFIXES)}")
+    fig = PLOTS[kind](request)
+    with atomic_path(path, force=force, keep_suffix=True) as tmp:
+        fig.savefig(tmp, dpi=120, format=path.suffix[1:].lower())
+    return path
+
+
+def render_to_file(
+    motion: Motion,
+    out: str | PathLike[str],
+    *,
+    compare: Motion | None = None,
+    highlight: Sequence[str] = (),
+    fps: float | None = None,
+    view: str = "side",
+    force: bool = False,
+) -> Path:
+    """A stick-figure animation (GIF, MP4) or filmstrip (PNG) of a motion, optionally beside another."""
+    path = Path(out)
+    poses = [forward_kinematics(motion)]
+    titles = [motion.name]
+    if compare is not None:
+        if not compare.skeleton.same_structure(motion.skeleton):
+            raise DataError("--compare: the two motions are on different skeletons")
+        poses.append(forward_kinematics(compare))
+        titles.append(compare.name)
+    bones = [c.split(".")[0] for c in resolve_channels(list(highlight), motion.skeleton)] if highlight else []
+    if highlight:
+        bones += [b for name in highlight for b in _group_bones(name, motion)]
+    with atomic_path(path, force=force, keep_suffix=True) as tmp:
+        render_motion(poses, tmp, fps=fps or motion.fps, titles=titles, highlight=sorted(set(bones)), view=view)
+    return path
+
+
+def _group_bones(name: str, motion: Motion) -> list[str]:
+    from ..core.channels import GROUPS
+
+    if name in GROUPS:
+        return [b for b in GROUPS[name] if b in motion.skeleton.bone_names]
+    if name in motion.skeleton.bone_names:
+        return [name]
+    return []
