@@ -130,4 +130,4 @@ def main() -> None:
     app()
 
 
-from . import models_cmds, show_cmds  # noqa: E402,F401  (registers the commands)
+from . import demo_cmds, models_cmds, show_cmds  # noqa: E402,F401  (registers the commands)

@@ -1,0 +1,66 @@
+"""The demo and fetch-cmu commands."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+from rich.table import Table
+
+from ._common import command, err, out
+from .app import ForceOption, app
+
+
+@app.command("demo")
+@command
+def demo_cmd(
+    out_dir: Annotated[Path, typer.Option("--out", help="Folder for everything the demo writes.")] = Path("mocapdmp-demo"),
+    cmu: Annotated[Optional[Path], typer.Option("--cmu", help="Run on this folder of CMU AMC files instead.")] = None,
+    asf: Annotated[Optional[Path], typer.Option("--asf", help="Their skeleton (default: the one .asf in the folder or above).")] = None,
+    fps: Annotated[Optional[float], typer.Option("--fps", min=0.001, help="Their frame rate [default: 120].")] = None,
+    labels: Annotated[
+        Optional[list[str]], typer.Option("--labels", help="LABEL=TRIALS, e.g. walk=01-16,28,30-34 (repeat).")
+    ] = None,
+    steps: Annotated[int, typer.Option("--steps", min=1, help="Training steps.")] = 1500,
+    force: ForceOption = False,
+) -> None:
+    """The whole pipeline on an embedded default (no download): import, train, evaluate, reconstruct,
+    interpolate, export, figures and a render; writes DIR/report.md."""
+    from ..services.demo import run_demo
+
+    report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force,
+                      progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
+    table = Table("step", "what", "s", title=f"mocapdmp demo: {report.source}")
+    for title, detail, secs in report.steps:
+        table.add_row(title, detail, f"{secs:.1f}")
+    out.print(table)
+    measured = Table("measured", "value")
+    for k, v in report.measured.items():
+        measured.add_row(k, f"{v:.3f}")
+    out.print(measured)
+    for note in report.notes:
+        out.print(f"note: {note}", style="yellow", markup=False)
+    out.print(f"{len(report.files)} files in {report.out}; the report is {report.report}")
+
+
+@app.command("fetch-cmu")
+@command
+def fetch_cmu_cmd(
+    subject: Annotated[int, typer.Argument(help="CMU subject number, e.g. 35.")],
+    trials: Annotated[Optional[str], typer.Option("--trials", help="Trials, e.g. 1-16,28 (default: every trial found).")] = None,
+    out_dir: Annotated[Path, typer.Option("--out", help="Folder to download into.")] = Path("cmu"),
+    base_url: Annotated[str, typer.Option("--base-url", help="Where the database lives.")] = "http://mocap.cs.cmu.edu",
+    retries: Annotated[int, typer.Option("--retries", min=0, help="Retries per file, with backoff.")] = 4,
+) -> None:
+    """Download a subject's ASF and AMC files from the CMU Graphics Lab Motion Capture Database."""
+    from ..services.fetch import ACKNOWLEDGEMENT, TERMS, fetch_cmu
+
+    out.print(TERMS, markup=False)
+    result = fetch_cmu(subject, trials=trials, out=out_dir, base_url=base_url, retries=retries,
+                       progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
+    out.print(
+        f"{len(result.downloaded)} downloaded, {len(result.skipped)} already complete, in {result.folder} "
+        f"(manifest {result.manifest.name})"
+    )
+    out.print(ACKNOWLEDGEMENT, markup=False)

@@ -1,0 +1,249 @@
+"""``mocapdmp demo``: the whole pipeline on an embedded default (or on a folder of CMU files).
+
+Synthesise (or read) walks and runs, import them, train one multi-movement
+AE-DMP, evaluate it, reconstruct a right leg, blend walk into run, export
+AMC and BVH, draw every figure and one animation, and write ``report.md``
+listing what was done, what was measured and every file written.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from os import PathLike
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import ConfigError
+from ..io import write_amc, write_asf
+from ..io.atomic import atomic_write_text
+from ..models import TrainConfig
+
+DEFAULT_LABELS_35 = {"walk": "01-16,28,30-34", "run": "17,19-26"}
+
+
+@dataclass
+class DemoReport:
+    """What the demo did and measured."""
+
+    out: Path
+    source: str
+    steps: list[tuple[str, str, float]] = field(default_factory=list)
+    measured: dict[str, float] = field(default_factory=dict)
+    files: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    report: Path | None = None
+
+    def to_markdown(self) -> str:
+        lines = [
+            "# mocapdmp demo report",
+            "",
+            f"Data: {self.source}. Every figure below was measured by this run.",
+            "",
+            "## What it did",
+            "",
+        ]
+        lines += [f"{i}. **{title}** ({secs:.1f} s): {detail}" for i, (title, detail, secs) in enumerate(self.steps, 1)]
+        lines += ["", "## What it measured", "", "| figure | value |", "| --- | --- |"]
+        lines += [f"| {k} | {v:.3f} |" for k, v in self.measured.items()]
+        if self.notes:
+            lines += ["", "## Notes", ""] + [f"- {n}" for n in self.notes]
+        lines += ["", "## Files", ""]
+        lines += [f"- `{p.relative_to(self.out)}`" for p in self.files]
+        return "\n".join(lines) + "\n"
+
+
+def parse_ranges(text: str) -> list[int]:
+    """``01-16,28,30-34`` to ``[1, ..., 16, 28, 30, ..., 34]``."""
+    out: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        if not m:
+            raise ConfigError(f"expected trial numbers like 01-16,28, got {part!r}")
+        lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
+        if hi < lo:
+            raise ConfigError(f"empty range {part!r}")
+        out.extend(range(lo, hi + 1))
+    return out
+
+
+def parse_labels(items: Sequence[str]) -> dict[str, list[int]]:
+    """``["walk=01-16,28", "run=17,19-26"]`` to ``{"walk": [...], "run": [...]}``."""
+    out: dict[str, list[int]] = {}
+    for item in items:
+        label, sep, ranges = item.partition("=")
+        if not sep or not label.strip():
+            raise ConfigError(f"--labels {item!r}: expected LABEL=TRIALS, e.g. walk=01-16,28")
+        out[label.strip()] = parse_ranges(ranges)
+    return out
+
+
+def _trial(path: Path) -> int | None:
+    m = re.search(r"_(\d+)$", path.stem)
+    return int(m.group(1)) if m else None
+
+
+def run_demo(
+    out: str | PathLike[str],
+    *,
+    cmu: str | PathLike[str] | None = None,
+    asf: str | PathLike[str] | None = None,
+    fps: float | None = None,
+    labels: Sequence[str] = (),
+    steps: int = 1500,
+    force: bool = False,
+    progress: Callable[[str], None] | None = None,
+) -> DemoReport:
+    """Run the demo pipeline into folder ``out`` (see the module docstring)."""
+    from .dataset import export_amc, import_amc
+    from .figures import PLOTS, PlotRequest, plot_to_file, render_to_file
+    from .models import evaluate, export_bvh, generate_to_file, interpolate_to_file, load_model, train_to_file
+    from .reconstruct import reconstruct_to_file
+
+    say = progress or (lambda _msg: None)
+    root = Path(out)
+    if root.exists() and any(root.iterdir()) and not force:
+        raise ConfigError(f"{root} exists and is not empty; pass --force to write the demo into it again")
+    (root / "data").mkdir(parents=True, exist_ok=True)
+    (root / "figures").mkdir(exist_ok=True)
+    report = DemoReport(out=root, source="")
+
+    def step(title: str, detail: str, t0: float) -> None:
+        report.steps.append((title, detail, time.perf_counter() - t0))
+        say(f"{title}: {detail}")
+
+    def keep(path: Path) -> Path:
+        report.files.append(path)
+        return path
+
+    # 1. data
+    t0 = time.perf_counter()
+    groups: dict[str, list[Path]] = {}
+    if cmu is None:
+        from .synthetic import demo_motion, demo_skeleton
+
+        fps_in = 30.0
+        skeleton = demo_skeleton()
+        asf_path = keep(write_asf(skeleton, root / "data" / "demo.asf", force=True))
+        for label, takes in (("walk", 4), ("run", 4)):
+            for k in range(1, takes + 1):
+                m = demo_motion(skeleton, label, k, fps=fps_in)
+                groups.setdefault(label, []).append(keep(write_amc(m, root / "data" / f"{m.name}.amc", force=True)))
+        report.source = "a walk and a run synthesised by mocapdmp on its own skeleton (no download)"
+        step("synthesise", "4 walks and 4 runs at 30 fps on a skeleton with the CMU bone names, written as ASF and AMC", t0)
+    else:
+        folder = Path(cmu)
+        files = sorted(folder.glob("*.amc"))
+        if not files:
+            raise ConfigError(f"--cmu {folder}: no .amc files there")
+        if asf is None:
+            found = sorted(folder.glob("*.asf")) or sorted(folder.parent.glob("*.asf"))
+            if len(found) != 1:
+                raise ConfigError(f"--cmu {folder}: found {len(found)} .asf files in it and its parent; choose one with --asf")
+            asf = found[0]
+        asf_path = Path(asf)
+        fps_in = 120.0 if fps is None else float(fps)
+        mapping = parse_labels(labels) if labels else None
+        if mapping is None and all(p.stem.startswith("35_") for p in files):
+            mapping = {k: parse_ranges(v) for k, v in DEFAULT_LABELS_35.items()}
+        for p in files:
+            label = "movement"
+            if mapping is not None:
+                trial = _trial(p)
+                label = next((lab for lab, trials in mapping.items() if trial in trials), "")
+                if not label:
+                    report.notes.append(f"{p.name} is in no --labels range; left out")
+                    continue
+            groups.setdefault(label, []).append(p)
+        report.source = f"{sum(map(len, groups.values()))} CMU files from {folder} at {fps_in:g} fps"
+        step("read", ", ".join(f"{len(v)} {k}" for k, v in groups.items()), t0)
+
+    # 2. import
+    t0 = time.perf_counter()
+    dataset = root / "dataset.h5"
+    if dataset.exists():
+        dataset.unlink()
+    for label, paths in groups.items():
+        import_amc(paths, asf=asf_path, fps=fps_in, out=dataset, label=label)
+    keep(dataset)
+    step("import-amc", f"{sum(map(len, groups.values()))} motions into dataset.h5", t0)
+
+    # 3. train
+    t0 = time.perf_counter()
+    from ..io import read_dataset
+
+    data = read_dataset(dataset)
+    config = TrainConfig(rhythmic=True, n_bases=20, noise="limbs", noise_level=0.5, steps=steps)
+    model_path = keep(root / "model.h5")
+    result = train_to_file(data, config, model_path, force=True)
+    model = result.model
+    labels_found = model.labels
+    step("train", f"a rhythmic AE-DMP (60,42,25,5, {steps} steps, limb-dropping denoising) on {', '.join(labels_found)}", t0)
+    report.measured["training time (s)"] = result.seconds
+
+    # 4. evaluate
+    t0 = time.perf_counter()
+    ev = evaluate(model, data.motions)
+    for label in labels_found:
+        scores = [s.mean_rmse_deg for s in ev.motions if s.label == label]
+        report.measured[f"free-rollout RMSE, {label} (degrees)"] = float(np.mean(scores))
+    step("evaluate", f"free rollout of every motion from its first state: mean RMSE {ev.mean_rmse_deg:.2f} degrees", t0)
+
+    # 5. reconstruct the right leg
+    t0 = time.perf_counter()
+    first_label = "walk" if "walk" in labels_found else labels_found[0]
+    target = next(m for m in data.motions if m.label == first_label)
+    n = target.n_frames
+    rec = reconstruct_to_file(model, target, keep(root / "reconstructed.amc"), force=True,
+                              missing=["right-leg"], frames=(n // 2, n))  # fmt: skip
+    report.measured[f"right leg reconstruction RMSE, {target.name} second half (degrees)"] = float(rec.mean_rmse_deg or 0)
+    step("reconstruct", f"the right leg of {target.name} removed in frames {n // 2}:{n} and filled ({rec.method})", t0)
+
+    # 6. generate and interpolate, export AMC and BVH
+    t0 = time.perf_counter()
+    gen = generate_to_file(model, keep(root / f"{first_label}-generated.amc"), label=first_label, cycles=4, force=True)
+    keep(export_bvh(gen.motion, root / f"{first_label}-generated.bvh", scale="metres", force=True).path)
+    blended = None
+    if len(labels_found) >= 2:
+        to_label = "run" if "run" in labels_found and first_label != "run" else [x for x in labels_found if x != first_label][0]
+        blended = interpolate_to_file(model, keep(root / f"{first_label}-to-{to_label}.amc"), from_label=first_label,
+                                      to_label=to_label, center=75, frames=150, force=True)  # fmt: skip
+        keep(export_bvh(blended.motion, root / f"{first_label}-to-{to_label}.bvh", scale="metres", force=True).path)
+        from ..models.generation import blend as blend_fn
+
+        b = blend_fn(model, first_label, to_label, center=75, frames=150)
+        x = model.decode(b.z)
+        report.measured["transition: largest frame-to-frame jump (degrees)"] = float(np.abs(np.diff(x, axis=0)).max())
+        step("interpolate", f"{first_label} to {to_label} centred at frame 75 of 150, exported as AMC and BVH", t0)
+    else:
+        report.notes.append("one movement only: no interpolation")
+    keep(export_amc(dataset, motion=target.name, out=root / f"{target.name}-exported.amc",
+                    asf_out=root / "skeleton.asf", force=True).amc)  # fmt: skip
+    keep(root / "skeleton.asf")
+    step("export", "generated, blended and imported motions as AMC (with the ASF) and BVH (metres, for Blender)", t0)
+
+    # 7. figures and a render
+    t0 = time.perf_counter()
+    request = PlotRequest(model=model, model_name="model.h5", motions=data.motions, motion=target.name)
+    for kind in PLOTS:
+        if kind == "interpolation" and len(labels_found) < 2:
+            continue
+        keep(plot_to_file(kind, request, root / "figures" / f"{kind}.png", force=True))
+    anim_source = blended.motion if blended is not None else gen.motion
+    keep(render_to_file(anim_source, root / "figures" / "render.gif", force=True))
+    keep(render_to_file(anim_source, root / "figures" / "render.png", force=True))
+    step("figures", f"{len(PLOTS)} kinds of figure and a stick-figure animation", t0)
+
+    # re-read the model: the checkpoint on disk is the one the report describes
+    load_model(model_path)
+    report.report = root / "report.md"
+    report.files.append(report.report)
+    atomic_write_text(report.report, report.to_markdown(), force=True)
+    return report
+
