@@ -23,13 +23,14 @@ def demo_cmd(
         Optional[list[str]], typer.Option("--labels", help="LABEL=TRIALS, e.g. walk=01-16,28,30-34 (repeat).")
     ] = None,
     steps: Annotated[int, typer.Option("--steps", min=1, help="Training steps.")] = 1500,
+    quick: Annotated[bool, typer.Option("--quick", help="Animate only the first 30 frames.")] = False,
     force: ForceOption = False,
 ) -> None:
     """The whole pipeline on an embedded default (no download): import, train, evaluate, reconstruct,
     interpolate, export, figures and a render; writes DIR/report.md."""
     from ..services.demo import run_demo
 
-    report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force,
+    report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force, quick=quick,
                       progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
     table = Table("step", "what", "s", title=f"mocapdmp demo: {report.source}")
     for title, detail, secs in report.steps:

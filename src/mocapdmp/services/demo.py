@@ -98,9 +98,13 @@ def run_demo(
     labels: Sequence[str] = (),
     steps: int = 1500,
     force: bool = False,
+    quick: bool = False,
     progress: Callable[[str], None] | None = None,
 ) -> DemoReport:
-    """Run the demo pipeline into folder ``out`` (see the module docstring)."""
+    """Run the demo pipeline into folder ``out`` (see the module docstring).
+
+    ``quick`` animates only the first 30 frames (for smoke tests).
+    """
     from .dataset import export_amc, import_amc
     from .figures import PLOTS, PlotRequest, plot_to_file, render_to_file
     from .models import evaluate, export_bvh, generate_to_file, interpolate_to_file, load_model, train_to_file
@@ -236,7 +240,8 @@ def run_demo(
             continue
         keep(plot_to_file(kind, request, root / "figures" / f"{kind}.png", force=True))
     anim_source = blended.motion if blended is not None else gen.motion
-    keep(render_to_file(anim_source, root / "figures" / "render.gif", force=True))
+    gif_source = anim_source.frames(0, 30) if quick else anim_source
+    keep(render_to_file(gif_source, root / "figures" / "render.gif", force=True))
     keep(render_to_file(anim_source, root / "figures" / "render.png", force=True))
     step("figures", f"{len(PLOTS)} kinds of figure and a stick-figure animation", t0)
 

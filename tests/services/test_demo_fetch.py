@@ -1,0 +1,151 @@
+"""The demo on the embedded default and on real CMU files; fetch-cmu against a local server."""
+
+from __future__ import annotations
+
+import http.server
+import json
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from mocapdmp.core import ConfigError, DownloadError, joint_channels
+from mocapdmp.io import read_amc, read_asf
+from mocapdmp.services.demo import parse_labels, run_demo
+from mocapdmp.services.fetch import fetch_cmu
+from mocapdmp.services.synthetic import demo_motion, demo_skeleton
+
+from ..cli.helpers import run
+
+
+def test_synthetic_data_is_a_walk_and_a_run():
+    sk = demo_skeleton()
+    assert set(sk.bone_names) == set(read_asf_names())
+    walk, run_ = demo_motion(sk, "walk", 1), demo_motion(sk, "run", 1)
+    assert len(joint_channels([walk.values, run_.values], walk.channels)) == 50
+    from mocapdmp.dmp import estimate_period
+
+    chans = [walk.channels.index(c) for c in ("lfemur.rx", "rfemur.rx")]
+    pw = estimate_period(walk.values[:, chans], 1 / 30)
+    pr = estimate_period(run_.values[:, chans], 1 / 30)
+    assert pr < pw  # the run is faster
+    assert np.ptp(run_.column("ltibia.rx")) > np.ptp(walk.column("ltibia.rx"))  # with larger amplitudes
+    # left and right legs in anti-phase
+    lw, rw = walk.column("lfemur.rx"), walk.column("rfemur.rx")
+    assert np.corrcoef(lw, rw)[0, 1] < -0.8
+    assert demo_motion(sk, "walk", 2).values.tolist() != walk.values.tolist()
+
+
+def read_asf_names():
+    from mocapdmp.io.amc import CMU_BONE_ORDER
+
+    return [b for b in CMU_BONE_ORDER if b != "root"] + ["lhipjoint", "rhipjoint"]
+
+
+def test_demo_embedded_default(tmp_path):
+    out = tmp_path / "demo"
+    r = run("demo", "--out", out, "--steps", 40, "--quick")
+    assert r.exit_code == 0, r.stderr
+    report = (out / "report.md").read_text()
+    for text in ("import-amc", "train", "evaluate", "reconstruct", "interpolate", "export", "figures",
+                 "free-rollout RMSE, walk", "right leg reconstruction RMSE"):  # fmt: skip
+        assert text in report
+    for name in ("dataset.h5", "model.h5", "reconstructed.amc", "walk-to-run.amc", "walk-to-run.bvh",
+                 "figures/loss.png", "figures/latent.png", "figures/render.gif", "data/demo.asf"):  # fmt: skip
+        assert (out / name).stat().st_size > 0, name
+        assert f"`{name}`" in report
+    # the exported pair plays: the AMC reads on the written ASF
+    assert read_amc(out / "walk-to-run.amc", read_asf(out / "data" / "demo.asf"), fps=30).n_frames == 150
+    # never over an existing demo without --force
+    again = run("demo", "--out", out, "--steps", 5)
+    assert again.exit_code == 1 and "--force" in again.stderr
+
+
+def test_demo_on_cmu_files(cmu35, tmp_path):
+    report = run_demo(tmp_path / "d", cmu=cmu35 / "30fps", fps=30, steps=20, quick=True,
+                      labels=["walk=01-05", "run=17,19-20"])  # fmt: skip
+    assert "8 CMU files" in report.source
+    assert any("in no --labels range" in n for n in report.notes)
+    assert (tmp_path / "d" / "walk-to-run.bvh").exists()
+    with pytest.raises(ConfigError, match="LABEL=TRIALS"):
+        parse_labels(["walk"])
+
+
+class Server:
+    """A local HTTP server serving the shared CMU-35 files in the database's layout."""
+
+    def __init__(self, root: Path, mode: str = "ok") -> None:
+        self.root, self.mode, self.requests = root, mode, []
+        server = self
+
+        class Handler(http.server.BaseHTTPRequestHandler):
+            def log_message(self, *args):  # quiet
+                pass
+
+            def do_GET(self):  # noqa: N802
+                server.requests.append(self.path)
+                name = self.path.rsplit("/", 1)[-1]
+                path = server.root / name
+                if not self.path.startswith("/subjects/35/") or not path.exists():
+                    self.send_error(404)
+                    return
+                data = path.read_bytes()
+                self.send_response(200)
+                self.send_header("Content-Length", str(len(data)))
+                self.end_headers()
+                drop = server.mode == "drop" and server.requests.count(self.path) == 1
+                self.wfile.write(data[: len(data) // 2] if drop else data)  # the first try is cut halfway
+
+        self.httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}"
+        threading.Thread(target=self.httpd.serve_forever, daemon=True).start()
+
+    def close(self) -> None:
+        self.httpd.shutdown()
+        self.httpd.server_close()
+
+
+@pytest.fixture()
+def server(cmu35):
+    s = Server(cmu35)
+    yield s
+    s.close()
+
+
+def test_fetch_downloads_verifies_and_skips(server, cmu35, tmp_path):
+    result = fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda s: None)
+    folder = tmp_path / "35"
+    assert sorted(result.downloaded) == ["35.asf", "35_01.amc"]
+    assert (folder / "35_01.amc").read_bytes() == (cmu35 / "35_01.amc").read_bytes()
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["files"]["35.asf"]["size"] == (cmu35 / "35.asf").stat().st_size
+    again = fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda s: None)
+    assert again.downloaded == [] and sorted(again.skipped) == ["35.asf", "35_01.amc"]
+    # a damaged file is fetched again
+    (folder / "35_01.amc").write_bytes(b"broken")
+    assert fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda s: None).downloaded == ["35_01.amc"]
+
+
+def test_fetch_retries_a_dropped_connection(cmu35, tmp_path):
+    s = Server(cmu35, mode="drop")
+    try:
+        waits = []
+        result = fetch_cmu(35, trials="1", out=tmp_path, base_url=s.url, sleep=waits.append)
+        assert result.downloaded == ["35.asf", "35_01.amc"] and waits == [0.5, 0.5]
+        assert (tmp_path / "35" / "35_01.amc").read_bytes() == (cmu35 / "35_01.amc").read_bytes()
+    finally:
+        s.close()
+
+
+def test_fetch_404_and_cli(server, tmp_path):
+    with pytest.raises(DownloadError, match="35_99.amc"):
+        fetch_cmu(35, trials="1,99", out=tmp_path, base_url=server.url, sleep=lambda s: None)
+    assert (tmp_path / "35" / "35_01.amc").exists() and not (tmp_path / "35" / "35_99.amc").exists()
+    with pytest.raises(DownloadError, match="is 36 a CMU subject"):
+        fetch_cmu(36, out=tmp_path, base_url=server.url, sleep=lambda s: None)
+    r = run("fetch-cmu", 35, "--trials", "1", "--out", tmp_path / "cli", "--base-url", server.url)
+    assert r.exit_code == 0, r.stderr
+    assert "free for research use" in r.stdout and "NSF EIA-0196217" in r.stdout
+    r = run("fetch-cmu", 35, "--trials", "98", "--out", tmp_path / "cli", "--base-url", server.url)
+    assert r.exit_code == 1 and "not on the server: 35_98.amc" in r.stderr

@@ -1,0 +1,77 @@
+"""Every figure kind writes a non-empty image from a tiny model; renders in every format."""
+
+from __future__ import annotations
+
+import pytest
+
+from mocapdmp.core import ConfigError, UnknownNameError
+from mocapdmp.models import TrainConfig
+from mocapdmp.services import save_model, train
+from mocapdmp.services.figures import PLOTS, PlotRequest, plot_to_file, render_to_file
+
+from ..cli.helpers import run
+
+
+@pytest.fixture(scope="module")
+def tiny(cmu35_30fps):
+    motions = [cmu35_30fps[1], cmu35_30fps[2], cmu35_30fps[17], cmu35_30fps[19]]
+    model = train(motions, TrainConfig(layers=(12, 3), latent=3, steps=30, n_bases=10, rhythmic=True))
+    return model, tuple(motions)
+
+
+@pytest.mark.parametrize("kind", list(PLOTS))
+@pytest.mark.parametrize("suffix", [".png", ".svg"])
+def test_each_kind_writes_an_image(tiny, tmp_path, kind, suffix):
+    model, motions = tiny
+    out = plot_to_file(kind, PlotRequest(model=model, model_name="tiny.h5", motions=motions), tmp_path / f"f{suffix}")
+    data = out.read_bytes()
+    assert len(data) > 2000
+    assert data[:4] == b"\x89PNG" if suffix == ".png" else b"<svg" in data[:2000]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [f"f{suffix}"]  # no temporary file left
+
+
+def test_figure_errors(tiny, tmp_path):
+    model, motions = tiny
+    with pytest.raises(UnknownNameError, match="loss, rmse, joints"):
+        plot_to_file("pie", PlotRequest(model=model, model_name="m"), tmp_path / "f.png")
+    with pytest.raises(ConfigError, match="needs motions"):
+        plot_to_file("rmse", PlotRequest(model=model, model_name="m"), tmp_path / "f.png")
+    with pytest.raises(ConfigError, match=".png, .pdf, .svg"):
+        plot_to_file("loss", PlotRequest(model=model, model_name="m"), tmp_path / "f.jpg")
+    assert not list(tmp_path.iterdir())
+
+
+def test_render_formats(tiny, tmp_path):
+    _, motions = tiny
+    short = motions[0].frames(0, 12)
+    gif = render_to_file(short, tmp_path / "a.gif", compare=motions[1].frames(0, 12), highlight=["right-leg"])
+    assert gif.read_bytes()[:3] == b"GIF"
+    png = render_to_file(short, tmp_path / "a.png", view="front")
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    three = render_to_file(short, tmp_path / "b.gif", view="3d")
+    assert three.stat().st_size > 1000
+    import shutil
+
+    if shutil.which("ffmpeg") is None:
+        with pytest.raises(ConfigError, match="ffmpeg, which is not installed"):
+            render_to_file(short, tmp_path / "a.mp4")
+    else:
+        assert render_to_file(short, tmp_path / "a.mp4").stat().st_size > 1000
+    with pytest.raises(UnknownNameError, match="side, front, 3d"):
+        render_to_file(short, tmp_path / "c.gif", view="top")
+
+
+def test_plot_and_render_cli(tiny, cmu35, tmp_path):
+    model, _ = tiny
+    path = save_model(model, tmp_path / "m.h5")
+    h5 = tmp_path / "d.h5"
+    run("import-amc", cmu35 / "30fps" / "35_01.amc", "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "walk", "--out", h5)
+    r = run("plot", "joints", path, h5, "--channel", "ltibia.rx", "--out", tmp_path / "j.pdf")
+    assert r.exit_code == 0, r.stderr
+    assert (tmp_path / "j.pdf").read_bytes()[:4] == b"%PDF"
+    r = run("plot", "interpolation", path, "--from", "run", "--to", "walk", "--out", tmp_path / "i.png")
+    assert r.exit_code == 0, r.stderr
+    r = run("render", f"{h5}:35_01", "--out", tmp_path / "r.png", "--highlight", "left-arm")
+    assert r.exit_code == 0, r.stderr
+    r = run("render", cmu35 / "30fps" / "35_02.amc", "--asf", cmu35 / "35.asf", "--fps", 30, "--out", tmp_path / "r.txt")
+    assert r.exit_code == 1 and "expected .gif, .mp4 or .png" in r.stderr
