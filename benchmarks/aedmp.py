@@ -88,7 +88,7 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
             table(["model", "frames", "rollout mean RMSE", "rollout max RMSE", "reconstruction RMSE", "train (s)"], rows),
             "Default `aedmp` over seeds (358 frames): "
             + ", ".join(f"seed {s}: {e:.3f} degrees in {t:.1f} s" for s, e, t in seeds)
-            + f". Target: at most 0.35 degrees in less than about 10 s (the prototype's 0.41).",
+            + ". Target: at most 0.35 degrees in less than about 10 s (the prototype's 0.41).",
         ]
     )
     facts["seed_max"] = max(e for _, e, _ in seeds)

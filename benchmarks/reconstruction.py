@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
 
 from _report import CMU35, machine, table, today, update_section
 from cmu35_missing import ALL_METHODS, PROTOCOL_CONFIG, run_protocol, test_sequence, train_model

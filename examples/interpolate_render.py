@@ -8,12 +8,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mocapdmp.io import read_amc, read_asf
 from mocapdmp.models import TrainConfig
 from mocapdmp.services import export_bvh, interpolate_to_file, train
+from mocapdmp.services.cmu import cmu_folder
 from mocapdmp.services.figures import render_to_file
-
-RUNS = {17, 19, 20, 21, 22, 23, 24, 25, 26}
 
 
 def main() -> None:
@@ -25,12 +23,7 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=150)
     p.add_argument("--out", type=Path, default=Path("walk-to-run"))
     args = p.parse_args()
-    asf = args.asf or next(iter(sorted(args.cmu.glob("*.asf")) or sorted(args.cmu.parent.glob("*.asf"))))
-    skeleton = read_asf(asf)
-    motions = [
-        read_amc(path, skeleton, fps=args.fps, label="run" if int(path.stem.split("_")[1]) in RUNS else "walk")
-        for path in sorted(args.cmu.glob("35_*.amc"))
-    ]
+    motions = cmu_folder(args.cmu, asf=args.asf).read(args.fps)
     model = train(motions, TrainConfig(rhythmic=True, n_bases=20, steps=args.steps))
     args.out.mkdir(exist_ok=True)
     result = interpolate_to_file(model, args.out / "walk-to-run.amc", from_label="walk", to_label="run",

@@ -8,12 +8,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mocapdmp.io import read_amc, read_asf, write_amc
+from mocapdmp.io import write_amc
 from mocapdmp.models import TrainConfig
 from mocapdmp.services import train
+from mocapdmp.services.cmu import cmu_folder
 from mocapdmp.services.reconstruct import reconstruct
-
-RUNS = {17, 19, 20, 21, 22, 23, 24, 25, 26}
 
 
 def main() -> None:
@@ -25,16 +24,9 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--out", type=Path, default=Path("reconstructed.amc"))
     args = p.parse_args()
-    asf = args.asf or next(iter(sorted(args.cmu.glob("*.asf")) or sorted(args.cmu.parent.glob("*.asf"))))
-    skeleton = read_asf(asf)
-    train_set, test = [], None
-    for path in sorted(args.cmu.glob("35_*.amc")):
-        label = "run" if int(path.stem.split("_")[1]) in RUNS else "walk"
-        m = read_amc(path, skeleton, fps=args.fps, label=label)
-        if path.stem == args.test:
-            test = m
-        else:
-            train_set.append(m)
+    motions = cmu_folder(args.cmu, asf=args.asf).read(args.fps)
+    test = next((m for m in motions if m.name == args.test), None)
+    train_set = [m for m in motions if m.name != args.test]
     if test is None:
         raise SystemExit(f"{args.test}.amc is not in {args.cmu}")
     model = train(train_set, TrainConfig(noise="limbs", noise_level=0.5, dmp_share="demo", steps=args.steps))

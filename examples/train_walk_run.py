@@ -9,11 +9,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from mocapdmp.io import read_amc, read_asf, write_amc
+from mocapdmp.io import write_amc
 from mocapdmp.models import TrainConfig
 from mocapdmp.services import evaluate, save_model, train
-
-RUNS = {17, 19, 20, 21, 22, 23, 24, 25, 26}
+from mocapdmp.services.cmu import cmu_folder
 
 
 def main() -> None:
@@ -24,12 +23,8 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--out", type=Path, default=Path("walk-run"))
     args = p.parse_args()
-    asf = args.asf or next(iter(sorted(args.cmu.glob("*.asf")) or sorted(args.cmu.parent.glob("*.asf"))))
-    skeleton = read_asf(asf)
-    motions = []
-    for path in sorted(args.cmu.glob("35_*.amc")):
-        label = "run" if int(path.stem.split("_")[1]) in RUNS else "walk"
-        motions.append(read_amc(path, skeleton, fps=args.fps, label=label))
+    # subject 35's walk and run trials by number; --labels-style ranges for other subjects
+    motions = cmu_folder(args.cmu, asf=args.asf).read(args.fps)
 
     model = train(motions, TrainConfig(rhythmic=True, n_bases=20, steps=args.steps))
     args.out.mkdir(exist_ok=True)

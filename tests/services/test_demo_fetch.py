@@ -12,7 +12,8 @@ import pytest
 
 from mocapdmp.core import ConfigError, DownloadError, joint_channels
 from mocapdmp.io import read_amc, read_asf
-from mocapdmp.services.demo import parse_labels, run_demo
+from mocapdmp.services.cmu import parse_labels
+from mocapdmp.services.demo import run_demo
 from mocapdmp.services.fetch import fetch_cmu
 from mocapdmp.services.synthetic import demo_motion, demo_skeleton
 

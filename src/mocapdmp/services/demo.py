@@ -8,7 +8,6 @@ listing what was done, what was measured and every file written.
 
 from __future__ import annotations
 
-import re
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -21,8 +20,7 @@ from ..core.errors import ConfigError
 from ..io import write_amc, write_asf
 from ..io.atomic import atomic_write_text
 from ..models import TrainConfig
-
-DEFAULT_LABELS_35 = {"walk": "01-16,28,30-34", "run": "17,19-26"}
+from .cmu import cmu_folder
 
 
 @dataclass
@@ -54,39 +52,6 @@ class DemoReport:
         lines += ["", "## Files", ""]
         lines += [f"- `{p.relative_to(self.out)}`" for p in self.files]
         return "\n".join(lines) + "\n"
-
-
-def parse_ranges(text: str) -> list[int]:
-    """``01-16,28,30-34`` to ``[1, ..., 16, 28, 30, ..., 34]``."""
-    out: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        if not part:
-            continue
-        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
-        if not m:
-            raise ConfigError(f"expected trial numbers like 01-16,28, got {part!r}")
-        lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
-        if hi < lo:
-            raise ConfigError(f"empty range {part!r}")
-        out.extend(range(lo, hi + 1))
-    return out
-
-
-def parse_labels(items: Sequence[str]) -> dict[str, list[int]]:
-    """``["walk=01-16,28", "run=17,19-26"]`` to ``{"walk": [...], "run": [...]}``."""
-    out: dict[str, list[int]] = {}
-    for item in items:
-        label, sep, ranges = item.partition("=")
-        if not sep or not label.strip():
-            raise ConfigError(f"--labels {item!r}: expected LABEL=TRIALS, e.g. walk=01-16,28")
-        out[label.strip()] = parse_ranges(ranges)
-    return out
-
-
-def _trial(path: Path) -> int | None:
-    m = re.search(r"_(\d+)$", path.stem)
-    return int(m.group(1)) if m else None
 
 
 def run_demo(
@@ -143,28 +108,11 @@ def run_demo(
         step("synthesise", "4 walks and 4 runs at 30 fps on a skeleton with the CMU bone names, written as ASF and AMC", t0)
     else:
         folder = Path(cmu)
-        files = sorted(folder.glob("*.amc"))
-        if not files:
-            raise ConfigError(f"--cmu {folder}: no .amc files there")
-        if asf is None:
-            found = sorted(folder.glob("*.asf")) or sorted(folder.parent.glob("*.asf"))
-            if len(found) != 1:
-                raise ConfigError(f"--cmu {folder}: found {len(found)} .asf files in it and its parent; choose one with --asf")
-            asf = found[0]
-        asf_path = Path(asf)
+        found = cmu_folder(folder, asf=asf, labels=labels)
+        asf_path = found.asf
         fps_in = 120.0 if fps is None else float(fps)
-        mapping = parse_labels(labels) if labels else None
-        if mapping is None and all(p.stem.startswith("35_") for p in files):
-            mapping = {k: parse_ranges(v) for k, v in DEFAULT_LABELS_35.items()}
-        for p in files:
-            label = "movement"
-            if mapping is not None:
-                trial = _trial(p)
-                label = next((lab for lab, trials in mapping.items() if trial in trials), "")
-                if not label:
-                    report.notes.append(f"{p.name} is in no --labels range; left out")
-                    continue
-            groups.setdefault(label, []).append(p)
+        groups = found.files
+        report.notes.extend(found.notes)
         report.source = f"{sum(map(len, groups.values()))} CMU files from {folder} at {fps_in:g} fps"
         step("read", ", ".join(f"{len(v)} {k}" for k, v in groups.items()), t0)
 

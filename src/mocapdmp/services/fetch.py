@@ -23,7 +23,7 @@ from pathlib import Path
 from .. import __version__
 from ..core.errors import DownloadError
 from ..io.atomic import atomic_write_bytes, atomic_write_text
-from .demo import parse_ranges
+from .cmu import parse_ranges
 
 TERMS = (
     "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu): free for research use and may be "
