@@ -71,7 +71,7 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
             if hasattr(model, "reconstruct_values"):
                 m = walk.resample(fps=model.movement("walk").fps)
                 v = model_values(m, model.channels)
-                recon = f"{rmse_per_channel(model.reconstruct_values(v), v).mean():.3f}"
+                recon = f"{rmse_per_channel(model.autoencode(v), v).mean():.3f}"
             rows.append([name, score.frames, f"{score.mean_rmse_deg:.3f}", f"{score.max_rmse_deg:.2f}", recon, f"{secs:.1f}"])
             facts[f"{name}|{score.frames}"] = score.mean_rmse_deg
             facts[f"{name}|{score.frames}|s"] = secs
@@ -211,11 +211,11 @@ def part5(walk, steps: int) -> tuple[str, dict[str, float]]:
     ]:
         model, secs = timed_train([walk], TrainConfig(steps=steps, **kw))
         v = model_values(walk, model.channels)
-        clean = rmse_per_channel(model.reconstruct_values(v), v).mean()
+        clean = rmse_per_channel(model.autoencode(v), v).mean()
         mask = np.ones_like(v, dtype=bool)
         idx = [model.channels.index(c) for c in knee]
         mask[:, idx] = False
-        filled = model.reconstruct_values(np.where(mask, v, np.nan), mask)
+        filled = model.autoencode(np.where(mask, v, np.nan), mask)
         miss = float(np.sqrt(np.mean((filled[:, idx] - v[:, idx]) ** 2)))
         roll = evaluate(model, [walk]).mean_rmse_deg
         facts[name] = miss

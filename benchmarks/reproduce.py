@@ -76,7 +76,7 @@ def timed(motions, **kw):  # type: ignore[no-untyped-def]
 def recon_rmse(model, motion) -> tuple[float, float]:  # type: ignore[no-untyped-def]
     m = motion.resample(fps=model.movement(model.label_for(motion)).fps) if motion.fps != model.fps else motion
     v = model_values(m, model.channels)
-    e = per_channel(model.reconstruct_values(v), v)
+    e = per_channel(model.autoencode(v), v)
     return float(e.mean()), float(e.max())
 
 

@@ -3,7 +3,7 @@
 This package imports numpy and scipy only, so reading a file starts fast.
 """
 
-from .channels import GROUPS, NEAR_CONSTANT_STD, joint_channels, resolve_channels
+from .channels import GROUPS, NEAR_CONSTANT_STD, STD_FLOOR, joint_channels, resolve_channels
 from .errors import (
     ConfigError,
     DataError,
@@ -19,13 +19,14 @@ from .errors import (
 )
 from .checkpoint import Checkpoint, MovementState
 from .dataset import Dataset, check_label, check_motion_name
-from .motion import Motion, resample_values, stack_channels, unwrap_angles
+from .motion import Motion, resample_values, same_rate, unwrap_angles
 from .progress import Progress, TrainStep, no_progress
-from .skeleton import Bone, Root, Skeleton, Units
+from .skeleton import Bone, Root, Skeleton, Units, is_rotation
 
 __all__ = [
     "GROUPS",
     "NEAR_CONSTANT_STD",
+    "STD_FLOOR",
     "Bone",
     "Checkpoint",
     "MovementState",
@@ -50,9 +51,10 @@ __all__ = [
     "SkeletonMismatchError",
     "UnknownNameError",
     "Units",
+    "is_rotation",
     "joint_channels",
     "resample_values",
     "resolve_channels",
-    "stack_channels",
+    "same_rate",
     "unwrap_angles",
 ]

@@ -39,6 +39,9 @@ GROUPS: dict[str, tuple[str, ...]] = {
 NEAR_CONSTANT_STD = 1e-3
 """Default threshold (in the skeleton's angle unit) below which a channel counts as constant."""
 
+STD_FLOOR = 1e-6
+"""The smallest standard deviation a normaliser divides by (a constant channel stays finite)."""
+
 
 def resolve_channels(
     names: str | Iterable[str],

@@ -117,6 +117,10 @@ class Motion:
         """Frames ``start:stop`` (a Python slice)."""
         return self.replace(values=self.values[start:stop])
 
+    def at_fps(self, fps: float) -> Motion:
+        """The motion at frame rate ``fps``: itself if it already is (see :func:`same_rate`), else resampled."""
+        return self if same_rate(self.fps, fps) else self.resample(fps=fps)
+
     def resample(self, *, n_frames: int | None = None, fps: float | None = None) -> Motion:
         """The motion at another length or frame rate (see :func:`resample_values`)."""
         if (n_frames is None) == (fps is None):
@@ -136,19 +140,9 @@ class Motion:
         return self.replace(values=values, fps=new_fps)
 
 
-def stack_channels(motions: Sequence[Motion]) -> tuple[str, ...]:
-    """The common channel list of ``motions``; :class:`SkeletonMismatchError` if they differ."""
-    if not motions:
-        raise DataError("no motions given")
-    first = motions[0].channels
-    for m in motions[1:]:
-        if m.channels != first:
-            diff = sorted(set(first) ^ set(m.channels))
-            raise SkeletonMismatchError(
-                f"motion {m.name!r} has other channels than {motions[0].name!r}"
-                + (f" (differ: {', '.join(diff[:8])})" if diff else " (order differs)")
-            )
-    return first
+def same_rate(a: float, b: float) -> bool:
+    """Whether two frame rates are the same (to a relative 1e-9, so 1/dt round trips count as equal)."""
+    return abs(float(a) - float(b)) <= 1e-9 * max(abs(float(a)), abs(float(b)))
 
 
 def unwrap_angles(values: np.ndarray, *, period: float = 360.0, axis: int = 0) -> np.ndarray:

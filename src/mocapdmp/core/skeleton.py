@@ -19,6 +19,15 @@ from .errors import UnknownNameError
 ROTATION_DOFS = frozenset({"rx", "ry", "rz", "RX", "RY", "RZ"})
 
 
+def is_rotation(channel: str) -> bool:
+    """Whether channel ``bone.dof`` is an angle (``rx``, ``ry``, ``rz``; the root's ``RX``, ``RY``, ``RZ``).
+
+    The one test of "is this channel an angle" (degree conversion, unwrapping,
+    error reports in degrees); channels the model derives (root speeds) are not.
+    """
+    return channel.partition(".")[2] in ROTATION_DOFS
+
+
 @dataclass(frozen=True)
 class Units:
     """ASF ``:units``: mass and length scale factors and the angle unit (``deg`` or ``rad``)."""
@@ -141,7 +150,7 @@ class Skeleton:
     @cached_property
     def rotation_mask(self) -> tuple[bool, ...]:
         """For each channel, whether it is an angle (converted between deg and rad)."""
-        return tuple(c.split(".", 1)[1] in ROTATION_DOFS for c in self.channels)
+        return tuple(is_rotation(c) for c in self.channels)
 
     def topological_order(self) -> tuple[str, ...]:
         """Bone names with every parent before its children (``root`` first)."""

@@ -25,6 +25,7 @@ parameters and call them. Arrays are ``(T, C)`` (frames, channels) or
 from .basis import (
     WIDTH_RULES,
     canonical_phase,
+    fourier_design,
     gaussian_basis,
     gaussian_centres,
     gaussian_widths,
@@ -53,6 +54,7 @@ __all__ = [
     "drive",
     "estimate_period",
     "fit_weights",
+    "fourier_design",
     "gaussian_basis",
     "gaussian_centres",
     "gaussian_widths",

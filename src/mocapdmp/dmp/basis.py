@@ -115,3 +115,16 @@ def von_mises_basis(phi: np.ndarray, centres: np.ndarray, h: float, *, normalise
     if not normalise:
         return psi
     return psi / psi.sum(axis=1, keepdims=True)
+
+
+def fourier_design(n_frames: int, dt: float, period: float, harmonics: int) -> np.ndarray:
+    """Columns ``1, cos(k w t), sin(k w t)`` for ``k = 1..harmonics``, ``w = 2 pi / period``.
+
+    Returns
+    -------
+    ndarray, shape (n_frames, 2 harmonics + 1)
+    """
+    t = np.arange(int(n_frames)) * float(dt)
+    k = np.arange(1, int(harmonics) + 1)
+    w = 2.0 * np.pi / float(period)
+    return np.concatenate([np.ones((t.size, 1)), np.cos(np.outer(t, w * k)), np.sin(np.outer(t, w * k))], axis=1)

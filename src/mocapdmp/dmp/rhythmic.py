@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import ConfigError, DataError
-from .basis import von_mises_basis, von_mises_centres, von_mises_width
+from .basis import fourier_design, von_mises_basis, von_mises_centres, von_mises_width
 from .discrete import as_demos, rollout
 from .fit import DEFAULT_REGULARIZATION, FitProblem, derivatives, fit_weights
 
@@ -76,11 +76,8 @@ def estimate_period(y: np.ndarray, dt: float, *, min_period: float | None = None
 
 def _harmonic_residual(x: np.ndarray, dt: float, period: float, n_harmonics: int) -> float:
     """Residual energy of the least-squares fit of ``x`` (D, T, C) by a Fourier series of ``period``."""
-    t = np.arange(x.shape[1]) * dt
-    w = 2.0 * np.pi / period
-    k = np.arange(1, n_harmonics + 1)
-    design = np.concatenate([np.ones((t.size, 1)), np.cos(np.outer(t, w * k)), np.sin(np.outer(t, w * k))], axis=1)
-    flat = np.moveaxis(x, 1, 0).reshape(t.size, -1)
+    design = fourier_design(x.shape[1], dt, period, n_harmonics)
+    flat = np.moveaxis(x, 1, 0).reshape(x.shape[1], -1)
     coef, *_ = np.linalg.lstsq(design, flat, rcond=None)
     return float(((flat - design @ coef) ** 2).sum())
 

@@ -1,4 +1,4 @@
-"""Trainable models: DMPs per joint, and (later) in PCA or autoencoder latent spaces.
+"""Trainable models: DMPs per joint, in a PCA space, or in an autoencoder's latent space (AE-DMP).
 
 This layer sits between the torch modules (:mod:`mocapdmp.nn`) and the
 services: it knows about motions and checkpoints as data, never about files.

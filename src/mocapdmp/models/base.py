@@ -1,17 +1,22 @@
 """What every model kind shares: DMPs in a (latent) space between an encoder and a decoder.
 
 A model maps the modelled channels to a space where its DMPs live
-(``encode``) and back (``decode``). For the per-joint model both are the
-identity; for PCA they are linear; for the autoencoders they are networks.
-Generation and evaluation are the same for all of them: encode the start
-(and goal), roll the movement's DMP out, decode.
+(``encode``) and back (``decode``, and ``decode_torch``, the same decoder as
+a differentiable torch function for optimising in that space). For the
+per-joint model both are the identity; for PCA they are linear; for the
+autoencoders they are networks. Everything else is written once, here, on
+top of those: generation (roll a movement's DMP out and decode), free
+rollouts of a motion (``reproduce``), completing the non-modelled channels
+and integrating learned root travel. Goal poses, blends and reconstruction
+(:mod:`.generation`, :mod:`.reconstruction`) use only this interface, so a
+new model kind is one new file and one line in :mod:`.registry`.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -24,6 +29,9 @@ from ..dmp.fit import derivatives
 from .config import TrainConfig
 from .data import DEFAULT_LABEL, TrainingData, model_values
 from .rootmotion import DERIVED, heading, integrate
+
+if TYPE_CHECKING:
+    import torch
 
 DMP = DiscreteDMP | RhythmicDMP
 
@@ -49,6 +57,11 @@ class Movement:
     def rhythmic(self) -> bool:
         return isinstance(self.dmp, RhythmicDMP)
 
+    @property
+    def goal(self) -> np.ndarray:
+        """The DMP's goal in the model's space (a rhythmic DMP's anchor), shape (K,)."""
+        return self.dmp.anchor_ if isinstance(self.dmp, RhythmicDMP) else self.dmp.goal_
+
 
 @dataclass(frozen=True)
 class Reproduction:
@@ -65,9 +78,16 @@ class Reproduction:
 
 @dataclass
 class Model(ABC):
-    """Base class of every model kind (see :mod:`mocapdmp.models.registry`)."""
+    """Base class of every model kind (see :mod:`mocapdmp.models.registry`).
+
+    A kind implements :meth:`train`, :meth:`encode`, :meth:`decode`,
+    :meth:`decode_torch` and :attr:`normaliser`, and (if it learns arrays
+    beyond its DMPs) :meth:`extra_params` / :meth:`_restore`.
+    """
 
     kind: ClassVar[str] = ""
+    masked_encoding: ClassVar[bool] = False
+    """Whether :meth:`encode_observed` reads missing entries as the encoder was trained to (denoising)."""
 
     config: TrainConfig
     skeleton: Skeleton
@@ -82,11 +102,48 @@ class Model(ABC):
     # --- the space the DMPs live in -----------------------------------------
     @abstractmethod
     def encode(self, values: np.ndarray) -> np.ndarray:
-        """Modelled channel values (T, C) to the DMP space (T, K)."""
+        """Modelled channel values (..., C) to the DMP space (..., K)."""
 
     @abstractmethod
     def decode(self, z: np.ndarray) -> np.ndarray:
-        """DMP-space trajectory (T, K) to channel values (T, C)."""
+        """DMP-space values (..., K) to channel values (..., C)."""
+
+    @abstractmethod
+    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
+        """The decoder as a differentiable torch function, to *normalised* channels.
+
+        ``decode(z) == decode_torch(z) * std + mean`` with ``(mean, std) = normaliser``.
+        """
+
+    @property
+    @abstractmethod
+    def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(mean, std)`` of the modelled channels, shape (C,) each: the units of :meth:`decode_torch`."""
+
+    def encode_observed(self, values: np.ndarray, observed: np.ndarray) -> np.ndarray:
+        """Latent codes (T, K) of frames (T, C) with entries missing (``observed`` False).
+
+        By default the missing entries are first imputed from the training
+        frames (probabilistic PCA); a denoising model reads them as it was
+        trained to (:attr:`masked_encoding`).
+        """
+        observed = np.asarray(observed, dtype=bool) & np.isfinite(values)
+        if observed.all():
+            return self.encode(values)
+        from .reconstruction.baselines import fill_pca
+
+        return self.encode(fill_pca(values, observed, self.require_training_frames()))
+
+    def autoencode(self, values: np.ndarray, observed: np.ndarray | None = None) -> np.ndarray:
+        """Frame-wise ``decode(encode(values))`` (no DMP), shape (..., C)."""
+        z = self.encode(values) if observed is None else self.encode_observed(values, observed)
+        return self.decode(z)
+
+    def require_training_frames(self) -> np.ndarray:
+        """The training frames (n, C) the checkpoint keeps for the baselines and imputation."""
+        if self.training_frames is None:
+            raise DataError("the checkpoint holds no training frames (needed by the nearest, pca and mean methods)")
+        return np.asarray(self.training_frames)
 
     # --- training -------------------------------------------------------------
     @classmethod
@@ -139,7 +196,7 @@ class Model(ABC):
         )  # fmt: skip
         return cls._restore(checkpoint, base)
 
-    # --- using a model -----------------------------------------------------------
+    # --- movements ----------------------------------------------------------------
     @property
     def labels(self) -> tuple[str, ...]:
         return tuple(self.movements)
@@ -155,6 +212,19 @@ class Model(ABC):
         except KeyError:
             raise UnknownNameError("movement", label, self.labels) from None
 
+    def label_for(self, motion: Motion) -> str:
+        """The movement a motion belongs to: its label, or the only movement."""
+        if motion.label in self.movements:
+            return motion.label
+        if len(self.movements) == 1:
+            return next(iter(self.movements))
+        if motion.label is None or motion.label == DEFAULT_LABEL:
+            raise DataError(
+                f"motion {motion.name!r} has no label; the model knows {', '.join(self.labels)}: label it on import"
+            )
+        raise UnknownNameError("movement", motion.label, self.labels)
+
+    # --- generation ------------------------------------------------------------------
     def rollout_latent(
         self,
         label: str | None = None,
@@ -166,7 +236,11 @@ class Model(ABC):
         goal: np.ndarray | None = None,
         dt: float | None = None,
     ) -> np.ndarray:
-        """The movement's DMP rolled out in the model's space, shape (T, K)."""
+        """The movement's DMP rolled out in the model's space, shape (T, K).
+
+        ``start`` is a ``(z0, zd0)`` state and ``goal`` a goal in that space
+        (:meth:`encode_state`, :func:`mocapdmp.models.generation.solve_goal`).
+        """
         mv = self.movement(label)
         y0, yd0 = (None, None) if start is None else start
         if mv.rhythmic:
@@ -180,12 +254,19 @@ class Model(ABC):
         """Generated values of the modelled channels, shape (T, C); see :meth:`rollout_latent`."""
         return self.decode(self.rollout_latent(label, **kwargs))
 
+    def generate(self, label: str | None = None, *, name: str | None = None, **kwargs: Any) -> Motion:
+        """A complete generated motion (every skeleton channel) of movement ``label``; see :meth:`rollout_latent`."""
+        mv = self.movement(label)
+        values = self.generate_values(mv.label, **kwargs)
+        return self.complete(values, mv.label, name=name or f"{mv.label}-generated", fps=mv.fps)
+
     def complete(
         self, values: np.ndarray, label: str | None, *, name: str, fps: float, fill: np.ndarray | None = None
     ) -> Motion:
         """A motion of every skeleton channel: the modelled ones from ``values``, the others from the fill.
 
-        ``fill`` (F,) or (T, F) replaces the movement's stored fill (e.g. a blend of two).
+        ``fill`` (F,) or (T, F) replaces the movement's stored fill (e.g. a blend
+        of two). Learned root speeds are integrated into travel and heading.
         """
         mv = self.movement(label)
         full = np.empty((values.shape[0], len(self.skeleton.channels)))
@@ -212,26 +293,6 @@ class Model(ABC):
             full[:, index["root.RY"]] += np.degrees(turn) if self.skeleton.units.angle == "deg" else turn
         return full
 
-    def generate(
-        self,
-        label: str | None = None,
-        *,
-        frames: int | None = None,
-        tau: float | None = None,
-        cycles: float | None = None,
-        start: tuple[np.ndarray, np.ndarray] | None = None,
-        goal: np.ndarray | None = None,
-        name: str | None = None,
-    ) -> Motion:
-        """A complete generated motion (every skeleton channel) of movement ``label``.
-
-        ``start`` is a ``(z0, zd0)`` state and ``goal`` a goal in the model's
-        space (see :meth:`encode_state`).
-        """
-        mv = self.movement(label)
-        values = self.generate_values(mv.label, frames=frames, tau=tau, cycles=cycles, start=start, goal=goal)
-        return self.complete(values, mv.label, name=name or f"{mv.label}-generated", fps=mv.fps)
-
     def encode_state(self, values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Encode a trajectory (T, C): returns ``(z, z0, zd0, z_goal)`` (goal: the last frame)."""
         z = self.encode(values)
@@ -241,17 +302,6 @@ class Model(ABC):
         else:
             zd0 = np.zeros(z.shape[1])
         return z, z[0], zd0, z[-1]
-
-    def label_for(self, motion: Motion) -> str:
-        if motion.label in self.movements:
-            return motion.label
-        if len(self.movements) == 1:
-            return next(iter(self.movements))
-        if motion.label is None or motion.label == DEFAULT_LABEL:
-            raise DataError(
-                f"motion {motion.name!r} has no label; the model knows {', '.join(self.labels)}: label it on import"
-            )
-        raise UnknownNameError("movement", motion.label, self.labels)
 
     def reproduce(self, motion: Motion, *, goal: str = "own") -> Reproduction:
         """Free rollout of ``motion``: from its first state, with its own goal (or the stored one).
@@ -263,10 +313,10 @@ class Model(ABC):
         label = self.label_for(motion)
         mv = self.movement(label)
         notes = []
-        if abs(motion.fps - mv.fps) > 1e-9 * mv.fps:
+        at_rate = motion.at_fps(mv.fps)
+        if at_rate is not motion:
             notes.append(f"resampled {motion.name} from {motion.fps:g} to {mv.fps:g} fps")
-            motion = motion.resample(fps=mv.fps)
-        truth = model_values(motion, self.channels)
+        truth = model_values(at_rate, self.channels)
         if np.isnan(truth).any():
             raise DataError(f"motion {motion.name!r} has missing values; evaluate needs complete motions")
         z, z0, zd0, z_goal = self.encode_state(truth, mv.dt)
@@ -276,7 +326,7 @@ class Model(ABC):
             g = None
         else:
             raise UnknownNameError("goal source", goal, ("own", "stored"))
-        generated = self.generate_values(label, frames=motion.n_frames, start=(z0, zd0), goal=g)
+        generated = self.generate_values(label, frames=at_rate.n_frames, start=(z0, zd0), goal=g)
         return Reproduction(
             name=motion.name, label=label, truth=truth, generated=generated, channels=self.channels,
             fps=mv.fps, notes=tuple(notes),

@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
+from ..core.channels import STD_FLOOR
 
 from ..dmp import DiscreteDMP, RhythmicDMP
 from .base import DMP, Model, Movement
 from .config import TrainConfig
 from .data import LabelData, TrainingData
+
+if TYPE_CHECKING:
+    import torch
 
 
 def make_dmp(config: TrainConfig) -> DMP:
@@ -42,6 +47,17 @@ class BasicDMPModel(Model):
 
     def decode(self, z: np.ndarray) -> np.ndarray:
         return np.asarray(z, dtype=np.float64)
+
+    @property
+    def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
+        frames = self.require_training_frames()
+        return frames.mean(axis=0), np.maximum(frames.std(axis=0), STD_FLOOR)
+
+    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
+        import torch
+
+        mean, std = (torch.as_tensor(a, dtype=z.dtype, device=z.device) for a in self.normaliser)
+        return (z - mean) / std
 
     @classmethod
     def train(

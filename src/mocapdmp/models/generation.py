@@ -1,4 +1,9 @@
-"""Generation beyond a plain rollout: a goal pose solved in latent space, and blends of two movements."""
+"""Generation beyond a plain rollout: other start states, goal poses solved in latent space, blends.
+
+The rollout itself is the model's (:meth:`mocapdmp.models.Model.rollout_latent`,
+``generate``, ``complete``); everything here uses only the model interface
+(``encode``, ``decode_torch``, ``normaliser``, the movements' DMPs).
+"""
 
 from __future__ import annotations
 
@@ -8,14 +13,29 @@ import numpy as np
 import torch
 
 from ..core.errors import ConfigError, DataError, UnknownNameError
+from ..core.motion import Motion
+from ..core.skeleton import is_rotation
 from ..dmp import DiscreteDMP, RhythmicDMP, canonical_phase, rollout_varying
 from .base import Model
-from .decoding import Decoder
+from .data import model_values
+
+State = tuple[np.ndarray, np.ndarray]
 
 
-def stored_goal(model: Model, label: str | None) -> np.ndarray:
-    dmp = model.movement(label).dmp
-    return dmp.anchor_ if isinstance(dmp, RhythmicDMP) else dmp.goal_
+def start_state(model: Model, source: str | Motion) -> State:
+    """``(z0, zd0)`` to start a rollout from: another movement's stored start (a label) or a motion's first frames."""
+    if isinstance(source, str):
+        dmp = model.movement(source).dmp
+        return dmp.y0_, dmp.yd0_
+    motion = source.at_fps(model.fps)
+    _, z0, zd0, _ = model.encode_state(model_values(motion, model.channels), 1.0 / model.fps)
+    return z0, zd0
+
+
+def last_pose(model: Model, motion: Motion) -> dict[str, float]:
+    """Every modelled angle of a motion's last frame (a goal pose for :func:`solve_goal`)."""
+    last = model_values(motion, model.channels)[-1]
+    return {c: float(v) for c, v in zip(model.channels, last) if is_rotation(c)}
 
 
 @dataclass(frozen=True)
@@ -59,12 +79,12 @@ def solve_goal(
     unknown = [c for c in pose if c not in model.channels]
     if unknown:
         raise UnknownNameError("modelled channel", unknown[0], model.channels)
-    g0 = np.asarray(stored_goal(model, label), dtype=np.float64)
-    dec = Decoder(model)
+    g0 = np.asarray(model.movement(label).goal, dtype=np.float64)
+    mean, std = model.normaliser
     idx = [model.channels.index(c) for c in pose]
     target = np.array([pose[c] for c in pose], dtype=np.float64)
-    tn = torch.as_tensor((target - dec.mean[idx]) / dec.std[idx], dtype=torch.float32)
-    w = torch.as_tensor(dec.std[idx] ** 2 / np.mean(dec.std[idx] ** 2), dtype=torch.float32)
+    tn = torch.as_tensor((target - mean[idx]) / std[idx], dtype=torch.float32)
+    w = torch.as_tensor(std[idx] ** 2 / np.mean(std[idx] ** 2), dtype=torch.float32)
     g = torch.nn.Parameter(torch.as_tensor(g0, dtype=torch.float32))
     g0_t = torch.as_tensor(g0, dtype=torch.float32)
     scale = float(np.var(g0)) + 1e-9
@@ -72,7 +92,7 @@ def solve_goal(
 
     def closure() -> torch.Tensor:
         opt.zero_grad()
-        out = dec.fn(g[None])[0]
+        out = model.decode_torch(g[None])[0]
         loss = ((out[idx] - tn).square() * w).mean() + ridge * (g - g0_t).square().mean() / scale
         loss.backward()
         return loss
@@ -89,7 +109,7 @@ def solve_goal(
 
 
 def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:
-    """``eta(t) = 1 / (1 + exp(-M (t - center)))`` at frames ``t = 0..n_frames-1`` (the research's eq. 3.37)."""
+    """``eta(t) = 1 / (1 + exp(-M (t - center)))`` at frames ``t = 0..n_frames-1`` (eq. 3.37 of the thesis)."""
     if steepness <= 0:
         raise ConfigError(f"--steepness must be positive, got {steepness}")
     if not 0 <= center < n_frames:
@@ -120,7 +140,7 @@ def blend(
     steepness: float = 0.2,
     eta: float | None = None,
 ) -> Blend:
-    """Roll out a transition from one movement to another (the research's eqs. 3.37-3.42).
+    """Roll out a transition from one movement to another (eqs. 3.37-3.42 of the thesis this project starts from).
 
     With ``eta(t)`` from :func:`eta_schedule` (or the constant ``eta``), the
     forcing weights ``w*(t) = (1 - eta) w_from + eta w_to`` and the goal
@@ -159,7 +179,7 @@ def blend(
     else:
         e = eta_schedule(frames, float(frames / 2 if center is None else center), steepness)
     ec = e[:, None]
-    goal = (1 - ec) * stored_goal(model, a.label) + ec * stored_goal(model, b.label)
+    goal = (1 - ec) * a.goal + ec * b.goal
     y0 = (1 - e[0]) * a.dmp.y0_ + e[0] * b.dmp.y0_
     if isinstance(a.dmp, RhythmicDMP):
         assert isinstance(b.dmp, RhythmicDMP)

@@ -111,6 +111,7 @@ class NeuralModel(Model):
     """Base of the autoencoder models: the network, its normaliser, the training loop."""
 
     kind: ClassVar[str] = ""
+    masked_encoding: ClassVar[bool] = True
     uses_layer: ClassVar[bool] = False
     uses_force: ClassVar[bool] = False
 
@@ -136,15 +137,18 @@ class NeuralModel(Model):
     def _device(self) -> torch.device:
         return next(self._net().parameters()).device
 
-    def encode(self, values: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
-        """Latent codes (..., K) of channel values (..., C); ``mask`` 1 where observed.
+    def encode(self, values: np.ndarray) -> np.ndarray:
+        """Latent codes (..., K) of channel values (..., C); NaN values count as missing."""
+        return self.encode_observed(values, np.isfinite(values))
 
-        Missing values (mask 0, or NaN) are given to the encoder as the
-        network was trained to see them: zero in normalised space, with the
-        indicator input off where the model has one.
+    def encode_observed(self, values: np.ndarray, observed: np.ndarray) -> np.ndarray:
+        """Latent codes of frames with missing entries, given to the encoder as it was trained to see them.
+
+        Missing values are zero in normalised space, with the indicator input
+        off where the model has one.
         """
         x = self.normalise(values)
-        m = np.isfinite(x) if mask is None else (np.asarray(mask, dtype=bool) & np.isfinite(x))
+        m = np.asarray(observed, dtype=bool) & np.isfinite(x)
         x = np.where(m, x, 0.0)
         net = self._net()
         with torch.no_grad():
@@ -159,9 +163,12 @@ class NeuralModel(Model):
             x = self._net().decode(zt).double().cpu().numpy()
         return self.denormalise(x)
 
-    def reconstruct_values(self, values: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
-        """Frame-wise autoencoder reconstruction (..., C), no DMP."""
-        return self.decode(self.encode(values, mask))
+    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
+        return self._net().decode(z.to(self._device()))
+
+    @property
+    def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.mean_, self.std_
 
     # -- checkpoints ----------------------------------------------------------
     def extra_params(self) -> dict[str, np.ndarray]:

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
+
+from ..core.channels import STD_FLOOR
 
 from ..core.checkpoint import Checkpoint
 from ..core.errors import ConfigError
@@ -13,6 +15,9 @@ from .base import Model
 from .basic import fit_movement
 from .config import TrainConfig
 from .data import TrainingData
+
+if TYPE_CHECKING:
+    import torch
 
 
 @dataclass
@@ -39,6 +44,15 @@ class PCADMPModel(Model):
     def decode(self, z: np.ndarray) -> np.ndarray:
         return (np.asarray(z, dtype=np.float64) @ self.components_) * self.std_ + self.mean_
 
+    @property
+    def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.mean_, self.std_
+
+    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
+        import torch
+
+        return z @ torch.as_tensor(self.components_, dtype=z.dtype, device=z.device)
+
     def extra_params(self) -> dict[str, np.ndarray]:
         return {"components": self.components_}
 
@@ -61,7 +75,7 @@ class PCADMPModel(Model):
             raise ConfigError(f"--latent must be between 1 and the {C} modelled channels, got {config.latent}")
         pooled = np.concatenate([lab.demos.reshape(-1, C) for lab in data.labels])
         mean = pooled.mean(axis=0)
-        std = np.maximum(pooled.std(axis=0), 1e-6)
+        std = np.maximum(pooled.std(axis=0), STD_FLOOR)
         _, _, vt = np.linalg.svd((pooled - mean) / std, full_matrices=False)
         model = cls(
             config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels,

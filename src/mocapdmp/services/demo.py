@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import ConfigError
+from ..core.skeleton import is_rotation
 from ..io import write_amc, write_asf
 from ..io.atomic import atomic_write_text
 from ..models import TrainConfig
@@ -167,10 +168,7 @@ def run_demo(
         blended = interpolate_to_file(model, keep(root / f"{first_label}-to-{to_label}.amc"), from_label=first_label,
                                       to_label=to_label, center=75, frames=150, force=True)  # fmt: skip
         keep(export_bvh(blended.motion, root / f"{first_label}-to-{to_label}.bvh", scale="metres", force=True).path)
-        from ..models.generation import blend as blend_fn
-
-        b = blend_fn(model, first_label, to_label, center=75, frames=150)
-        x = model.decode(b.z)
+        x = blended.motion.select([c for c in model.channels if is_rotation(c)]).values
         report.measured["transition: largest frame-to-frame jump (degrees)"] = float(np.abs(np.diff(x, axis=0)).max())
         step("interpolate", f"{first_label} to {to_label} centred at frame 75 of 150, exported as AMC and BVH", t0)
     else:
@@ -182,7 +180,8 @@ def run_demo(
 
     # 7. figures and a render
     t0 = time.perf_counter()
-    request = PlotRequest(model=model, model_name="model.h5", motions=data.motions, motion=target.name)
+    request = PlotRequest(model=model, model_name="model.h5", motions=data.motions, motion=target.name,
+                          blend=None if blended is None else blended.blend)  # fmt: skip
     for kind in PLOTS:
         if kind == "interpolation" and len(labels_found) < 2:
             continue

@@ -17,6 +17,7 @@ from ..core.motion import Motion
 from ..io.atomic import atomic_path
 from ..models import Model
 from ..models.data import model_values
+from ..models.generation import Blend
 from ..plots import (
     new_figure,
     plot_forcing,
@@ -44,7 +45,10 @@ class PlotRequest:
     from_label: str | None = None
     to_label: str | None = None
     center: float | None = None
+    frames: int | None = None
     missing: tuple[str, ...] = ()
+    blend: Blend | None = None
+    """A transition already made (the interpolation figure then draws it instead of blending anew)."""
 
     def pick(self) -> Motion:
         if not self.motions:
@@ -99,8 +103,7 @@ def _forcing(req: PlotRequest):  # type: ignore[no-untyped-def]
     label = req.model.label_for(m)
     mv = req.model.movement(label)
     dmp = mv.dmp
-    if abs(m.fps - mv.fps) > 1e-9 * mv.fps:
-        m = m.resample(fps=mv.fps)
+    m = m.at_fps(mv.fps)
     z = req.model.encode(model_values(m, req.model.channels))
     T = z.shape[0]
     if isinstance(dmp, RhythmicDMP):
@@ -143,8 +146,10 @@ def _interpolation(req: PlotRequest):  # type: ignore[no-untyped-def]
     labels = req.model.labels
     if len(labels) < 2:
         raise ConfigError(f"the interpolation figure needs a model with two movements; {req.model_name} knows {', '.join(labels)}")
-    a, b = req.from_label or labels[0], req.to_label or labels[1]
-    bl = blend(req.model, a, b, center=req.center)
+    bl = req.blend
+    if bl is None:
+        bl = blend(req.model, req.from_label or labels[0], req.to_label or labels[1], center=req.center, frames=req.frames)
+    a, b = bl.from_label, bl.to_label
     fig = new_figure(8, 5)
     axes = fig.subplots(2, 1, sharex=True)
     plot_interpolation(list(axes), bl.fps, bl.eta, bl.z, f"{a} to {b}: eta and the latent path ({req.model_name})")

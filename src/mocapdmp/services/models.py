@@ -17,9 +17,9 @@ from ..core.motion import Motion
 from ..core.progress import Progress
 from ..io import read_checkpoint, write_checkpoint
 from ..io.atomic import check_writable
+from ..core.skeleton import is_rotation
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
-from ..models.data import model_values
-from ..models.generation import GoalSolution
+from ..models.generation import Blend, GoalSolution, State, blend, last_pose, solve_goal, start_state
 
 
 @dataclass(frozen=True)
@@ -148,14 +148,10 @@ class Evaluation:
         }
 
 
-def is_angle(channel: str) -> bool:
-    """Whether a channel is a rotation (rx, ry, rz; the root's RX, RY, RZ)."""
-    return channel.split(".", 1)[1].lower() in ("rx", "ry", "rz")
-
-
 def to_degrees(values: np.ndarray, model: Model) -> np.ndarray:
+    """Values of the model's channels with angles in degrees (a radian skeleton's converted)."""
     if model.skeleton.units.angle == "rad":
-        rot = np.array([is_angle(c) for c in model.channels])
+        rot = np.array([is_rotation(c) for c in model.channels])
         values = values.copy()
         values[..., rot] = np.degrees(values[..., rot])
     return values
@@ -179,8 +175,8 @@ def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> E
         rep = model.reproduce(m, goal=goal)
         notes.extend(rep.notes)
         rmse = per_channel_rmse(to_degrees(rep.truth, model), to_degrees(rep.generated, model))
-        angles = {c: float(v) for c, v in zip(rep.channels, rmse) if is_angle(c)}
-        others = {c: float(v) for c, v in zip(rep.channels, rmse) if not is_angle(c)}
+        angles = {c: float(v) for c, v in zip(rep.channels, rmse) if is_rotation(c)}
+        others = {c: float(v) for c, v in zip(rep.channels, rmse) if not is_rotation(c)}
         values = np.array(list(angles.values()))
         scores.append(
             MotionScore(
@@ -203,33 +199,26 @@ class GenerateResult:
     start: str | None = None
 
 
-def start_state(model: Model, start_from: str | None, *, asf: Any = None, fps: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(z0, zd0)`` from another movement's stored start (a label) or a motion's first frames."""
+def _start(model: Model, start_from: str | None, *, asf: Any, fps: float | None) -> State | None:
+    """The start state ``--start-from`` names: a movement label, or a motion (file or FILE.h5:MOTION)."""
     if start_from is None:
         return None
     if start_from in model.movements:
-        dmp = model.movements[start_from].dmp
-        return dmp.y0_, dmp.yd0_
+        return start_state(model, start_from)
     from .inputs import load_motion
 
-    motion = load_motion(start_from, asf=asf, fps=fps)
-    if abs(motion.fps - model.fps) > 1e-9 * model.fps:
-        motion = motion.resample(fps=model.fps)
-    _, z0, zd0, _ = model.encode_state(model_values(motion, model.channels), 1.0 / model.fps)
-    return z0, zd0
+    return start_state(model, load_motion(start_from, asf=asf, fps=fps))
 
 
-def goal_pose(
-    model: Model, *, goal_from: str | None = None, goal: dict[str, float] | None = None, asf: Any = None, fps: float | None = None
+def _goal_pose(
+    model: Model, *, goal_from: str | None, goal: dict[str, float] | None, asf: Any, fps: float | None
 ) -> dict[str, float]:
     """The requested goal pose: every modelled angle of a motion's last frame, and/or single channels."""
     pose: dict[str, float] = {}
     if goal_from is not None:
         from .inputs import load_motion
 
-        motion = load_motion(goal_from, asf=asf, fps=fps)
-        last = model_values(motion, model.channels)[-1]
-        pose.update({c: float(v) for c, v in zip(model.channels, last) if is_angle(c)})
+        pose.update(last_pose(model, load_motion(goal_from, asf=asf, fps=fps)))
     if goal:
         pose.update(goal)
     return pose
@@ -261,14 +250,13 @@ def generate_to_file(
         A goal pose in joint space (a motion's last frame, and/or channel values in degrees);
         solved for the latent goal whose decoding matches it best.
     """
-    from ..models.generation import solve_goal
     from .outputs import check_motion_output, write_motion_output
 
     check_motion_output(out)
     mv = model.movement(label)
-    start = start_state(model, start_from, asf=asf, fps=fps)
+    start = _start(model, start_from, asf=asf, fps=fps)
     solution = None
-    pose = goal_pose(model, goal_from=goal_from, goal=goal, asf=asf, fps=fps)
+    pose = _goal_pose(model, goal_from=goal_from, goal=goal, asf=asf, fps=fps)
     if pose:
         solution = solve_goal(model, mv.label, pose)
     motion = model.generate(
@@ -280,11 +268,23 @@ def generate_to_file(
 
 @dataclass(frozen=True)
 class InterpolateResult:
+    """A written transition: the motion, where it went, and the blend it was decoded from."""
+
     motion: Motion
     path: Path
-    eta: np.ndarray
-    from_label: str
-    to_label: str
+    blend: Blend
+
+    @property
+    def eta(self) -> np.ndarray:
+        return self.blend.eta
+
+    @property
+    def from_label(self) -> str:
+        return self.blend.from_label
+
+    @property
+    def to_label(self) -> str:
+        return self.blend.to_label
 
 
 def interpolate_to_file(
@@ -302,7 +302,6 @@ def interpolate_to_file(
     force: bool = False,
 ) -> InterpolateResult:
     """A transition from one movement to another (or a fixed blend), decoded and written."""
-    from ..models.generation import blend
     from .outputs import check_motion_output, write_motion_output
 
     check_motion_output(out)
@@ -311,10 +310,7 @@ def interpolate_to_file(
     b = blend(model, from_label, to_label, frames=frames, center=center, steepness=steepness, eta=eta)
     values = model.decode(b.z)
     motion = model.complete(values, b.from_label, name=name or f"{b.from_label}-to-{b.to_label}", fps=b.fps, fill=b.fill)
-    return InterpolateResult(
-        motion=motion, path=write_motion_output(motion, out, force=force), eta=b.eta,
-        from_label=b.from_label, to_label=b.to_label,
-    )  # fmt: skip
+    return InterpolateResult(motion=motion, path=write_motion_output(motion, out, force=force), blend=b)
 
 
 @dataclass(frozen=True)

@@ -1,9 +1,15 @@
-"""Reconstruction: fill missing joints and gaps in a motion with a trained model."""
+"""Reconstruction: fill missing joints and gaps in a motion with a trained model.
+
+This service resolves *what* is missing (names, frames, NaN gaps), hands
+the model's view of the motion to a method of
+:mod:`mocapdmp.models.reconstruction`, completes the channels the model
+does not model, and reports the error where the input still held the truth.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -11,39 +17,14 @@ from typing import Any
 import numpy as np
 
 from ..core.channels import resolve_channels
-from ..core.errors import ConfigError, DataError, SkeletonMismatchError, UnknownNameError
-from ..core.motion import Motion, resample_values
+from ..core.errors import ConfigError, DataError, SkeletonMismatchError
+from ..core.motion import Motion
+from ..core.skeleton import is_rotation
 from ..models import Model
-from ..models.data import model_values
+from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class, model_view
 from ..models.rootmotion import DERIVED
-from ..models.impute import fill_interp, fill_mean, fill_nearest, fill_pca
-from ..models.reconstruction import reconstruct_dae, reconstruct_latent
 
-DEFAULT_METHOD = "latent"
-
-
-def _needs_frames(model: Model) -> np.ndarray:
-    if model.training_frames is None:
-        raise DataError("the checkpoint holds no training frames (needed by the nearest, pca and mean baselines)")
-    return np.asarray(model.training_frames)
-
-
-def _interp(model: Model, values: np.ndarray, observed: np.ndarray, dt: float, notes: list[str]) -> np.ndarray:
-    filled, held = fill_interp(values, observed)
-    if held:
-        notes.append(f"interp: {held} missing values before the first or after the last observed frame hold that frame's value")
-    return filled
-
-
-METHODS: dict[str, Callable[[Model, np.ndarray, np.ndarray, float, list[str]], np.ndarray]] = {
-    "latent": lambda m, v, o, dt, n: reconstruct_latent(m, v, o, dt),
-    "dae": lambda m, v, o, dt, n: reconstruct_dae(m, v, o, dt),
-    "nearest": lambda m, v, o, dt, n: fill_nearest(v, o, _needs_frames(m)),
-    "pca": lambda m, v, o, dt, n: fill_pca(v, o, _needs_frames(m)),
-    "mean": lambda m, v, o, dt, n: fill_mean(v, o, _needs_frames(m)),
-    "interp": _interp,
-}
-"""Reconstruction methods by name (``--method``)."""
+__all__ = ["DEFAULT_METHOD", "METHODS", "ReconstructResult", "parse_frames", "reconstruct", "reconstruct_to_file"]
 
 
 def parse_frames(text: str | None, n_frames: int) -> tuple[int, int]:
@@ -82,10 +63,14 @@ class ReconstructResult:
         Where they were missing (half-open).
     n_filled : int
         How many values were filled (declared missing and NaN gaps).
-    rmse_deg : dict of str to float, or None
-        Per-channel RMSE over the declared-missing part, if the input held its true values.
+    rmse : dict of str to float, or None
+        Per-channel RMSE over the declared-missing part, if the input held
+        its true values: degrees for angles, the skeleton's length unit for
+        translations (see :attr:`units`).
     mean_rmse_deg : float or None
-        RMS over all declared-missing values.
+        RMS over all declared-missing angle values (degrees).
+    units : dict of str to str
+        ``deg`` or ``length`` for each channel of ``rmse``.
     notes : tuple of str
     """
 
@@ -94,10 +79,16 @@ class ReconstructResult:
     missing: tuple[str, ...]
     frames: tuple[int, int]
     n_filled: int
-    rmse_deg: dict[str, float] | None
+    rmse: dict[str, float] | None
     mean_rmse_deg: float | None
+    units: dict[str, str]
     notes: tuple[str, ...] = ()
     path: Path | None = None
+
+    @property
+    def rmse_deg(self) -> dict[str, float] | None:
+        """The per-channel RMSE of the angle channels (degrees)."""
+        return None if self.rmse is None else {c: v for c, v in self.rmse.items() if self.units[c] == "deg"}
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -106,29 +97,10 @@ class ReconstructResult:
             "frames": list(self.frames),
             "filled": self.n_filled,
             "rmse_deg": self.rmse_deg,
+            "rmse_length": None if self.rmse is None else {c: v for c, v in self.rmse.items() if self.units[c] == "length"},
             "mean_rmse_deg": self.mean_rmse_deg,
             "out": None if self.path is None else str(self.path),
         }
-
-
-def _bridge(values: np.ndarray) -> np.ndarray:
-    """Values with NaN gaps linearly bridged per channel (for resampling only)."""
-    out = values.copy()
-    t = np.arange(values.shape[0])
-    for j in range(values.shape[1]):
-        ok = np.isfinite(values[:, j])
-        if ok.any() and not ok.all():
-            out[~ok, j] = np.interp(t[~ok], t[ok], values[ok, j])
-        elif not ok.any():
-            out[:, j] = 0.0
-    return out
-
-
-def _resample_pair(values: np.ndarray, observed: np.ndarray, n_out: int) -> tuple[np.ndarray, np.ndarray]:
-    v = resample_values(_bridge(values), n_out)
-    src = np.linspace(0, values.shape[0] - 1, n_out)
-    nearest = np.clip(np.round(src).astype(int), 0, values.shape[0] - 1)
-    return v, observed[nearest]
 
 
 def reconstruct(
@@ -138,6 +110,7 @@ def reconstruct(
     missing: Sequence[str] = (),
     frames: str | tuple[int, int] | None = None,
     method: str = DEFAULT_METHOD,
+    options: Mapping[str, Any] | None = None,
 ) -> ReconstructResult:
     """Fill the missing channels (and any NaN gaps) of ``motion`` with ``model``.
 
@@ -149,9 +122,10 @@ def reconstruct(
         Where they are missing: ``"A:B"`` or ``(a, b)``, 0-based half-open; default every frame.
     method
         A name of :data:`METHODS`.
+    options
+        The method's options by name (``{"prior": "5"}``; text or values).
     """
-    if method not in METHODS:
-        raise UnknownNameError("method", method, METHODS)
+    solver = method_class(method).fit(model, options)
     if not motion.skeleton.same_structure(model.skeleton):
         raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
     absent = [c for c in model.channels if c not in motion.channels and c not in DERIVED]
@@ -166,72 +140,57 @@ def reconstruct(
     declared = resolve_channels(list(missing), motion.skeleton, among=motion.channels) if missing else ()
     notes: list[str] = []
 
-    values = np.array(motion.values, dtype=np.float64)
-    observed = np.isfinite(values)
     cols = [motion.channels.index(c) for c in declared]
-    truth = values[a:b][:, cols].copy() if cols else np.zeros((b - a, 0))
+    truth = motion.values[a:b][:, cols].copy()
+    observed = np.isfinite(motion.values)
     observed[a:b, cols] = False
-    values[~observed] = np.nan
     if observed.all():
         notes.append("nothing is missing: the motion is returned as it came in")
-
-    plain = [j for j, c in enumerate(model.channels) if c not in DERIVED]
-    model_idx = [motion.channels.index(model.channels[j]) for j in plain]
-    obs_m = np.ones((n, len(model.channels)), dtype=bool)
-    obs_m[:, plain] = observed[:, model_idx]
-    derived = [j for j, c in enumerate(model.channels) if c in DERIVED]
-    if derived:  # root speeds and yaw rate are known where the root's translation and rotation are
-        root_cols = [motion.channels.index(c) for c in ("root.TX", "root.TZ") if c in motion.channels]
-        obs_m[:, derived] = observed[:, root_cols].all(axis=1, keepdims=True)
-    if not obs_m.any():
+    view = model_view(model, motion, observed)
+    if not view.observed.any():
         raise DataError(f"every modelled value of {motion.name!r} is missing: there is nothing to reconstruct from")
-    vals_m = model_values(motion.replace(values=values), model.channels)
-    filled_m = vals_m
-    if not obs_m.all():
-        mv_fps = model.fps
-        dt = 1.0 / mv_fps
-        if abs(motion.fps - mv_fps) > 1e-9 * mv_fps:
-            n_model = int(round((n - 1) * mv_fps / motion.fps)) + 1
-            notes.append(f"resampled {motion.name} from {motion.fps:g} to the model's {mv_fps:g} fps and back")
-            rv, ro = _resample_pair(vals_m, obs_m, n_model)
-            filled_model = METHODS[method](model, rv, ro, dt, notes)
-            back = resample_values(filled_model, n)
-            filled_m = np.where(obs_m, vals_m, back)
-        else:
-            filled_m = METHODS[method](model, vals_m, obs_m, dt, notes)
-        if not np.isfinite(filled_m).all():
-            raise DataError(f"method {method} left values unfilled")
-
-    out = values.copy()
-    out[:, model_idx] = np.where(obs_m[:, plain], values[:, model_idx], filled_m[:, plain])
-    # missing channels the model does not model (root, near-constant bones): the stored values
-    fill_idx = [i for i, c in enumerate(motion.channels) if c not in model.channels and not observed[:, i].all()]
-    if fill_idx:
+    notes.extend(view.notes)
+    filled = view.values
+    if not view.observed.all():
         label = motion.label if motion.label in model.movements else None
-        fills = [model.movements[label].fill] if label else [mv.fill for mv in model.movements.values()]
-        fill = np.mean(fills, axis=0)
-        for i in fill_idx:
-            c = motion.channels[i]
-            if c in model.fill_channels:
-                out[~observed[:, i], i] = fill[model.fill_channels.index(c)]
-            else:
-                raise DataError(f"channel {c} is missing and the model knows nothing about it")
-        notes.append(f"{len(fill_idx)} non-modelled channels filled with the training values")
-    n_filled = int((~observed).sum())
-    rmse = None
-    mean = None
+        result = solver.fill(view.values, view.observed, 1.0 / model.fps, label=label)
+        notes.extend(result.notes)
+        filled = result.values
+        if not np.isfinite(filled).all():
+            raise DataError(f"method {method} left values unfilled")
+    out = view.put_back(filled)
+    notes.extend(_fill_unmodelled(model, motion, observed, out))
+
+    units = {c: "deg" if is_rotation(c) else "length" for c in declared}
+    rmse = mean = None
     if cols and np.isfinite(truth).all():
         err = out[a:b][:, cols] - truth
         if motion.skeleton.units.angle == "rad":
-            rot = np.array([c.split(".", 1)[1].lower() in ("rx", "ry", "rz") for c in declared])
+            rot = np.array([units[c] == "deg" for c in declared])
             err[:, rot] = np.degrees(err[:, rot])
         rmse = {c: float(v) for c, v in zip(declared, np.sqrt(np.mean(err**2, axis=0)))}
-        mean = float(np.sqrt(np.mean(err**2)))
-    result_motion = motion.replace(values=out, name=motion.name, source=None, source_sha256=None)
+        angles = np.array([units[c] == "deg" for c in declared])
+        mean = float(np.sqrt(np.mean(err[:, angles] ** 2))) if angles.any() else None
     return ReconstructResult(
-        motion=result_motion, method=method, missing=tuple(declared), frames=(a, b), n_filled=n_filled,
-        rmse_deg=rmse, mean_rmse_deg=mean, notes=tuple(notes),
+        motion=motion.replace(values=out, source=None, source_sha256=None), method=method, missing=tuple(declared),
+        frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
     )  # fmt: skip
+
+
+def _fill_unmodelled(model: Model, motion: Motion, observed: np.ndarray, out: np.ndarray) -> list[str]:
+    """Missing channels the model does not model (root, near-constant bones) take the training values, in place."""
+    idx = [i for i, c in enumerate(motion.channels) if c not in model.channels and not observed[:, i].all()]
+    if not idx:
+        return []
+    label = motion.label if motion.label in model.movements else None
+    fills = [model.movements[label].fill] if label else [mv.fill for mv in model.movements.values()]
+    fill = np.mean(fills, axis=0)
+    for i in idx:
+        c = motion.channels[i]
+        if c not in model.fill_channels:
+            raise DataError(f"channel {c} is missing and the model knows nothing about it")
+        out[~observed[:, i], i] = fill[model.fill_channels.index(c)]
+    return [f"{len(idx)} non-modelled channels filled with the training values"]
 
 
 def reconstruct_to_file(
@@ -244,8 +203,6 @@ def reconstruct_to_file(
     **kwargs: Any,
 ) -> ReconstructResult:
     """:func:`reconstruct` and write the complete motion (AMC or dataset file); nothing is written on error."""
-    from dataclasses import replace
-
     from .outputs import check_motion_output, write_motion_output
 
     path = check_motion_output(out)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from mocapdmp.core import DataError
-from mocapdmp.models.impute import fill_interp, fill_mean, fill_nearest, fill_pca
+from mocapdmp.models.reconstruction.baselines import fill_interp, fill_mean, fill_nearest, fill_pca
 
 
 def test_mean():

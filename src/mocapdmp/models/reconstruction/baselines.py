@@ -1,5 +1,6 @@
-"""Filling missing values: the baselines every reconstruction figure is compared with.
+"""The reconstruction baselines every figure is compared with: ``mean``, ``nearest``, ``pca``, ``interp``.
 
+The numerics are plain functions; the method classes at the end wrap them.
 All functions take ``values`` (T, C) with the missing entries marked by
 ``observed`` (T, C, False = missing) and return a complete (T, C) array
 whose observed entries are the input's, unchanged.
@@ -14,17 +15,21 @@ whose observed entries are the input's, unchanged.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ..core.errors import DataError
+from ...core.channels import STD_FLOOR
+from ...core.errors import DataError
+from .method import Filled, Method
 
 
 def _check(values: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     values = np.asarray(values, dtype=np.float64)
     observed = np.asarray(observed, dtype=bool) & np.isfinite(values)
     if values.shape != observed.shape:
-        raise ValueError(f"values {values.shape} and mask {observed.shape} differ in shape")
+        raise DataError(f"values {values.shape} and mask {observed.shape} differ in shape")
     return values, observed
 
 
@@ -48,7 +53,7 @@ def fill_nearest(values: np.ndarray, observed: np.ndarray, training: np.ndarray,
     """
     values, observed = _check(values, observed)
     train = np.asarray(training, dtype=np.float64)
-    std = np.maximum(train.std(axis=0), 1e-9)
+    std = np.maximum(train.std(axis=0), STD_FLOOR)
     tn = train / std
     xn = np.where(observed, values / std, 0.0)
     out = values.copy()
@@ -74,7 +79,7 @@ def ppca(training: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarra
     """
     train = np.asarray(training, dtype=np.float64)
     mean = train.mean(axis=0)
-    std = np.maximum(train.std(axis=0), 1e-9)
+    std = np.maximum(train.std(axis=0), STD_FLOOR)
     x = (train - mean) / std
     _, s, vt = np.linalg.svd(x, full_matrices=False)
     eig = s**2 / max(x.shape[0] - 1, 1)
@@ -87,7 +92,7 @@ def ppca(training: np.ndarray, n_components: int) -> tuple[np.ndarray, np.ndarra
 def n_components_for(training: np.ndarray, variance: float) -> int:
     """How many principal components explain ``variance`` of the standardised frames."""
     train = np.asarray(training, dtype=np.float64)
-    x = (train - train.mean(axis=0)) / np.maximum(train.std(axis=0), 1e-9)
+    x = (train - train.mean(axis=0)) / np.maximum(train.std(axis=0), STD_FLOOR)
     s = np.linalg.svd(x, compute_uv=False)
     return int(np.searchsorted(np.cumsum(s**2) / np.sum(s**2), variance) + 1)
 
@@ -160,3 +165,48 @@ def fill_interp(values: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, i
         out[after, j] = values[last, j]
         held += int(before.sum() + after.sum())
     return out, held
+
+
+@dataclass(frozen=True)
+class PCAOptions:
+    """``variance``: the share of the standardised training frames' variance the components explain."""
+
+    variance: float = 0.95
+
+
+class Mean(Method):
+    name = "mean"
+    summary = "the training mean of each channel"
+
+    def fill(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> Filled:
+        return Filled(fill_mean(values, observed, self.model.require_training_frames()))
+
+
+class Nearest(Method):
+    name = "nearest"
+    summary = "per frame, the nearest training frame in the observed channels"
+
+    def fill(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> Filled:
+        return Filled(fill_nearest(values, observed, self.model.require_training_frames()))
+
+
+class PCA(Method):
+    name = "pca"
+    summary = "probabilistic PCA of the training frames"
+    Options = PCAOptions
+
+    def fill(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> Filled:
+        frames = self.model.require_training_frames()
+        return Filled(fill_pca(values, observed, frames, variance=self.options.variance))
+
+
+class Interp(Method):
+    name = "interp"
+    summary = "cubic interpolation across gaps in time"
+
+    def fill(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> Filled:
+        filled, held = fill_interp(values, observed)
+        notes = ()
+        if held:
+            notes = (f"interp: {held} missing values before the first or after the last observed frame hold that frame's value",)
+        return Filled(filled, notes)
