@@ -11,4 +11,4 @@ runner = CliRunner()
 
 def run(*args: object):  # type: ignore[no-untyped-def]
     """Invoke ``mocapdmp ARGS``; returns the click Result (exit_code, stdout, stderr)."""
-    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False)
+    return runner.invoke(app, [str(a) for a in args], catch_exceptions=False, env={"COLUMNS": "200"})

@@ -109,7 +109,7 @@ def test_cli(dae, clip, cmu35, tmp_path):
     run("import-amc", amc, "--asf", asf, "--fps", 120, "--out", h5)
     r = run("reconstruct", model, f"{h5}:35_01", "--missing", "right-leg", "--out", tmp_path / "r.h5")
     assert r.exit_code == 0, r.stderr
-    assert "RMS error over all missing values" in r.stdout
+    assert "RMS error over all missing angles" in r.stdout
     # errors: one line, exit 1, nothing written
     for args, text in [
         (["--missing", "knee"], "unknown bone, channel or group 'knee'"),

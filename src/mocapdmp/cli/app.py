@@ -74,10 +74,18 @@ def import_amc_cmd(
 def info_cmd(
     file: Annotated[Path, typer.Argument(help="A mocapdmp HDF5 file.")],
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    config: Annotated[
+        bool, typer.Option("--config", help="Print a checkpoint's training configuration as TOML (a train --config file).")
+    ] = False,
 ) -> None:
     """Show the motions, frames, fps, labels and channels of a file."""
     from ..services import dataset_info
 
+    if config:
+        from ..services.models import training_config
+
+        typer.echo(training_config(file).to_toml(), nl=False)
+        return
     info = dataset_info(file)
     if json_out:
         print_json(info)
@@ -130,4 +138,7 @@ def main() -> None:
     app()
 
 
-from . import demo_cmds, models_cmds, show_cmds  # noqa: E402,F401  (registers the commands)
+from . import demo_cmds, models_cmds, show_cmds, train_cmd  # noqa: E402,F401  (registers the commands)
+from .help import use_metavar_help  # noqa: E402
+
+use_metavar_help(app)

@@ -18,7 +18,7 @@ def demo_cmd(
     out_dir: Annotated[Path, typer.Option("--out", help="Folder for everything the demo writes.")] = Path("mocapdmp-demo"),
     cmu: Annotated[Optional[Path], typer.Option("--cmu", help="Run on this folder of CMU AMC files instead.")] = None,
     asf: Annotated[Optional[Path], typer.Option("--asf", help="Their skeleton (default: the one .asf in the folder or above).")] = None,
-    fps: Annotated[Optional[float], typer.Option("--fps", min=0.001, help="Their frame rate [default: 120].")] = None,
+    fps: Annotated[Optional[float], typer.Option("--fps", min=0.001, help="Their frame rate (default: 120, as the CMU database publishes them).")] = None,
     labels: Annotated[
         Optional[list[str]], typer.Option("--labels", help="LABEL=TRIALS, e.g. walk=01-16,28,30-34 (repeat).")
     ] = None,

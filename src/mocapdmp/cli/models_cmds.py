@@ -8,13 +8,15 @@ from typing import Annotated, Optional
 import typer
 from rich.table import Table
 
+from ..core.options import split_pairs
+from ..models.reconstruction import DEFAULT_METHOD
 from ._common import command, err, out, print_json
 from .app import ForceOption, app
 
 InputsArg = Annotated[list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION) or AMC files.", show_default=False)]
-AsfOption = Annotated[Optional[Path], typer.Option("--asf", help="Skeleton of AMC inputs.")]
+AsfOption = Annotated[Optional[Path], typer.Option("--asf", help="Skeleton of AMC inputs.", metavar="FILE.asf")]
 FpsInOption = Annotated[
-    Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it).")
+    Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it).", metavar="FPS")
 ]
 
 
@@ -29,107 +31,6 @@ def split_names(values: list[str] | None) -> tuple[str, ...]:
 def show_notes(notes: tuple[str, ...] | list[str]) -> None:
     for note in notes:
         err.print(f"note: {note}", style="yellow", markup=False)
-
-
-def parse_layers(text: str | None) -> tuple[int, ...] | None:
-    if text is None:
-        return None
-    try:
-        sizes = tuple(int(x) for x in text.split(",") if x.strip())
-    except ValueError:
-        raise typer.BadParameter(f"--layers: expected sizes like 60,42,25,5, got {text!r}") from None
-    if not sizes:
-        raise typer.BadParameter("--layers: expected at least one size")
-    return sizes
-
-
-@app.command("train")
-@command
-def train_cmd(
-    inputs: InputsArg,
-    out_path: Annotated[Path, typer.Option("--out", help="Checkpoint file (HDF5) to write.")],
-    model: Annotated[str, typer.Option("--model", help="aedmp, aedmp-observer, ae, pca-dmp or dmp.")] = "aedmp",
-    motions: Annotated[Optional[list[str]], typer.Option("--motions", help="Train on these motions (comma-separated).")] = None,
-    label: Annotated[
-        Optional[str], typer.Option("--label", help="Train on the motions with this label (AMC inputs: their label).")
-    ] = None,
-    basis: Annotated[int, typer.Option("--basis", min=1, help="Basis functions per DMP.")] = 40,
-    fit: Annotated[str, typer.Option("--fit", help="DMP fit: rollout, ridge or lwr.")] = "rollout",
-    width: Annotated[str, typer.Option("--width", help="Basis width rule: spacing or research.")] = "spacing",
-    rhythmic: Annotated[bool, typer.Option("--rhythmic", help="Periodic DMPs (walk on for any number of cycles).")] = False,
-    period: Annotated[Optional[float], typer.Option("--period", help="Period in seconds (rhythmic; default: estimated).")] = None,
-    resample: Annotated[Optional[int], typer.Option("--resample", help="Frames per demonstration (default: median length).")] = None,
-    channels: Annotated[
-        Optional[list[str]], typer.Option("--channels", help="Bones, channels or groups to model (default: the joint channels).")
-    ] = None,
-    latent: Annotated[int, typer.Option("--latent", help="Latent size.")] = 5,
-    layers: Annotated[Optional[str], typer.Option("--layers", help="Encoder sizes ending in the latent size (default 60,42,25,LATENT).")] = None,
-    activation: Annotated[str, typer.Option("--activation", help="tanh, softsign or sin.")] = "tanh",
-    tied: Annotated[bool, typer.Option("--tied", help="Decoder weights are the encoder's, transposed.")] = False,
-    steps: Annotated[Optional[int], typer.Option("--steps", min=0, help="Training steps [default: 3000].")] = None,
-    lr: Annotated[float, typer.Option("--lr", help="Learning rate (Adadelta: the research used 0.1).")] = 1e-2,
-    lr_schedule: Annotated[str, typer.Option("--lr-schedule", help="cosine (decay to 1%) or constant.")] = "cosine",
-    optimizer: Annotated[str, typer.Option("--optimizer", help="adam or adadelta.")] = "adam",
-    batch_size: Annotated[Optional[int], typer.Option("--batch-size", min=1, help="Demonstrations per movement and step (default: all).")] = None,
-    seed: Annotated[int, typer.Option("--seed", help="Random seed (repeatable runs on one machine).")] = 0,
-    device: Annotated[Optional[str], typer.Option("--device", help="cpu, cuda or auto [default: cpu].")] = None,
-    sparsity: Annotated[float, typer.Option("--sparsity", help="mu: L1 weight of the latent (sparse AE-DMP).")] = 0.0,
-    noise: Annotated[Optional[str], typer.Option("--noise", help="Denoising: masking, gaussian, salt-pepper or limbs.")] = None,
-    noise_level: Annotated[float, typer.Option("--noise-level", help="Probability (or std for gaussian).")] = 0.05,
-    noise_input: Annotated[str, typer.Option("--noise-input", help="indicator, inverted or research.")] = "indicator",
-    dmp_layer: Annotated[str, typer.Option("--dmp-layer", help="aedmp: rollout (free) or one-step.")] = "rollout",
-    dmp_weights: Annotated[str, typer.Option("--dmp-weights", help="closed-form or learned.")] = "closed-form",
-    dmp_share: Annotated[
-        str, typer.Option("--dmp-share", help="Closed-form weights per movement, or per demo (better for reconstruction).")
-    ] = "movement",
-    force_weight: Annotated[float, typer.Option("--lambda", help="aedmp-observer: weight of the forcing-term error.")] = 1.0,
-    ae_weight: Annotated[float, typer.Option("--ae-weight", help="aedmp: weight of the plain reconstruction.")] = 0.1,
-    loss_space: Annotated[str, typer.Option("--loss-space", help="degrees or normalised.")] = "degrees",
-    resume: Annotated[Optional[Path], typer.Option("--resume", help="Continue training this checkpoint (--steps more).")] = None,
-    asf: AsfOption = None,
-    fps: FpsInOption = None,
-    force: ForceOption = False,
-) -> None:
-    """Train a model on motions and write its checkpoint.
-
-    Ctrl-C stops training and still writes a valid checkpoint; continue it with --resume.
-    """
-    from ..models import TrainConfig
-    from ..services import load_model, load_motions, resume_config, train_to_file
-
-    previous = None
-    if resume is not None:
-        previous = load_model(resume)
-        config = resume_config(previous, steps=steps, device=device)
-    else:
-        config = TrainConfig(
-            model=model, n_bases=basis, fit=fit, width=width, rhythmic=rhythmic, period=period, resample=resample,
-            channels=split_names(channels), latent=latent, layers=parse_layers(layers), activation=activation,
-            tied=tied, steps=3000 if steps is None else steps, lr=lr, lr_schedule=lr_schedule, optimizer=optimizer,
-            batch_size=batch_size, seed=seed, device=device or "cpu", sparsity=sparsity, noise=noise,
-            noise_level=noise_level, noise_input=noise_input, dmp_layer=dmp_layer, dmp_weights=dmp_weights, dmp_share=dmp_share,
-            force_weight=force_weight, ae_weight=ae_weight, loss_space=loss_space,
-        )  # fmt: skip
-    data = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motions), select_label=label)
-    with TrainingBar() as bar:
-        result = train_to_file(data, config, out_path, force=force, progress=bar, resume=previous)
-    m = result.model
-    show_notes(m.notes)
-    labels = ", ".join(f"{mv.label} ({len(mv.names)} demos, {mv.dmp.n_frames_} frames)" for mv in m.movements.values())
-    if result.interrupted:
-        err.print(
-            f"interrupted after {getattr(m, 'steps_done', 0)} steps; the checkpoint holds the model so far "
-            f"(continue with --resume {out_path})",
-            style="yellow",
-            markup=False,
-        )
-    out.print(f"trained {m.kind} on {len(m.channels)} channels in {result.seconds:.1f} s: {labels}")
-    if m.history.get("total") is not None and len(m.history["total"]):
-        last = {k: float(v[-1]) for k, v in m.history.items()}
-        out.print("final loss: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()))
-    out.print(f"wrote {result.path}")
-    if result.interrupted:
-        raise typer.Exit(130)
 
 
 class TrainingBar:
@@ -232,8 +133,12 @@ def generate_cmd(
     goal_from: Annotated[Optional[str], typer.Option("--goal-from", help="Goal pose: the last frame of this motion.")] = None,
     goal: Annotated[Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat).")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the generated motion.")] = None,
-    asf: AsfOption = None,
-    fps: FpsInOption = None,
+    asf: Annotated[
+        Optional[Path], typer.Option("--asf", help="Skeleton of an AMC file given to --start-from or --goal-from.", metavar="FILE.asf")
+    ] = None,
+    fps: Annotated[
+        Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of an AMC file given to --start-from or --goal-from.", metavar="FPS")
+    ] = None,
     force: ForceOption = False,
 ) -> None:
     """Generate a complete motion from a model: retimed, from another start, towards a goal pose."""
@@ -274,7 +179,11 @@ def interpolate_cmd(
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the motion.")] = None,
     force: ForceOption = False,
 ) -> None:
-    """A transition from one movement to another (the research's eqs. 3.37-3.42), or a fixed blend."""
+    """A transition from one movement to another, or a fixed blend.
+
+    The forcing weights, goal, start and speed are blended by eta(t) (eqs. 3.37-3.42 of the AE-DMP thesis this
+    project reproduces, docs/reproduction.md).
+    """
     from ..services import interpolate_to_file, load_model
 
     model = load_model(model_path)
@@ -334,7 +243,11 @@ def reconstruct_cmd(
         Optional[list[str]], typer.Option("--missing", help="Missing bone, channel or group (repeat): rtibia, rtibia.rx, right-leg.")
     ] = None,
     frames: Annotated[Optional[str], typer.Option("--frames", help="Where they are missing: A:B, 0-based, half-open.")] = None,
-    method: Annotated[str, typer.Option("--method", help="latent, dae, nearest, pca, mean or interp.")] = "latent",
+    method: Annotated[str, typer.Option("--method", help="One of: {methods}.", metavar="NAME")] = DEFAULT_METHOD,
+    option: Annotated[
+        Optional[list[str]],
+        typer.Option("--option", help="A setting of the method: KEY=VALUE (repeat), e.g. prior=5 for latent.", metavar="KEY=VALUE"),
+    ] = None,
     label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.")] = None,
     asf: AsfOption = None,
@@ -349,8 +262,9 @@ def reconstruct_cmd(
     model = load_model(model_path)
     motion = load_motion(input_path, asf=asf, fps=fps, label=label)
     result = reconstruct_to_file(
-        model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=frames, method=method
-    )
+        model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=frames, method=method,
+        options=split_pairs(option or [], option="--option"),
+    )  # fmt: skip
     if json_out:
         print_json(result.to_json())
         return
@@ -360,10 +274,11 @@ def reconstruct_cmd(
         f"{result.method}: filled {result.n_filled} values of {motion.name} "
         f"({len(result.missing)} channels missing in frames {a}:{b})"
     )
-    if result.rmse_deg is not None:
-        table = Table("channel", "RMSE (deg)", title=f"{motion.name}: error over the missing part")
-        for c, v in result.rmse_deg.items():
-            table.add_row(c, f"{v:.3f}")
+    if result.rmse is not None:
+        table = Table("channel", "RMSE", "unit", title=f"{motion.name}: error over the missing part")
+        for c, v in result.rmse.items():
+            table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else "skeleton length units")
         out.print(table)
-        out.print(f"RMS error over all missing values: {result.mean_rmse_deg:.3f} degrees")
+        if result.mean_rmse_deg is not None:
+            out.print(f"RMS error over all missing angles: {result.mean_rmse_deg:.3f} degrees")
     out.print(f"wrote {result.path}")

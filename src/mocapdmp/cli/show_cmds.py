@@ -24,13 +24,14 @@ def plot_cmd(
     from_label: Annotated[Optional[str], typer.Option("--from", help="interpolation: from this movement.")] = None,
     to_label: Annotated[Optional[str], typer.Option("--to", help="interpolation: to this movement.")] = None,
     center: Annotated[Optional[float], typer.Option("--center", help="interpolation: the blend's centre frame.")] = None,
+    frames: Annotated[Optional[int], typer.Option("--frames", min=2, help="interpolation: the blend's length in frames.")] = None,
     missing: Annotated[Optional[list[str]], typer.Option("--missing", help="reconstruction: what is missing.")] = None,
     label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Draw one of the research's figures for a model (and motions)."""
+    """Draw a figure of a model (and motions): loss, per-channel RMSE, joints, forcing term, latent space, interpolation, reconstruction."""
     from ..services import load_model, load_motions
     from ..services.figures import PlotRequest, plot_to_file
 
@@ -38,7 +39,7 @@ def plot_cmd(
     motions = load_motions(data, asf=asf, fps=fps, label=label) if data else ()
     request = PlotRequest(
         model=model, model_name=model_path.name, motions=motions, motion=motion, channel=channel,
-        from_label=from_label, to_label=to_label, center=center, missing=split_names(missing),
+        from_label=from_label, to_label=to_label, center=center, frames=frames, missing=split_names(missing),
     )  # fmt: skip
     path = plot_to_file(kind, request, out_path, force=force)
     out.print(f"wrote {path}")

@@ -51,6 +51,11 @@ def _optional(annotation: Any) -> tuple[Any, bool]:
     return annotation, False
 
 
+def optional_inner(annotation: Any) -> Any:
+    """The type inside ``X | None`` (``X`` itself otherwise)."""
+    return _optional(annotation)[0]
+
+
 def coerce(value: Any, annotation: Any, *, what: str) -> Any:
     """``value`` (text, or a number/bool/list from a TOML file) as the type ``annotation``.
 

@@ -1,81 +1,122 @@
-"""Training configuration: one frozen value, stored as JSON in every checkpoint."""
+"""Training configuration: one frozen value, the one source of every training setting.
+
+Each field carries its help text, its section and key in a configuration
+file (``dmp.basis``), its command-line option (``--basis``) and, where the
+values are names, the valid ones. The ``train`` command's options, its
+``--config FILE.toml`` and ``--set SECTION.KEY=VALUE`` overrides, and
+``info --config`` are all generated from these fields, and the resolved
+configuration is stored as JSON in every checkpoint.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
-from ..core.errors import ConfigError
+from ..core.channels import NEAR_CONSTANT_STD
+from ..core.errors import ConfigError, UnknownNameError
+from ..core.options import coerce, field_types
+
+SECTIONS = ("model", "data", "dmp", "network", "training", "noise", "runtime")
+"""The sections of a configuration file, in the order ``info --config`` shows them."""
+
+
+def setting(
+    default: Any,
+    help: str,
+    *,
+    section: str,
+    key: str | None = None,
+    cli: str | None = None,
+    choices: tuple[str, ...] = (),
+    metavar: str | None = None,
+    min: float | None = None,
+) -> Any:
+    """A :class:`TrainConfig` field with its documentation (see the module docstring)."""
+    meta = {"help": help, "section": section, "key": key, "cli": cli, "choices": choices, "metavar": metavar, "min": min}
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One field of :class:`TrainConfig` as the CLI and configuration files see it."""
+
+    name: str
+    dotted: str
+    cli: str
+    help: str
+    default: Any
+    annotation: Any
+    choices: tuple[str, ...] = ()
+    metavar: str | None = None
+    min: float | None = None
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """How to train a model. Each model kind reads the fields it uses.
+    """How to train a model. Each model kind reads the fields it uses; see each field's help."""
 
-    Data
-    ----
-    channels : names of bones, channels or groups to model; empty = the joint channels
-    constant_threshold : std (angle unit) below which a channel counts as constant
-    resample : frames per demonstration; default the median length of each label's
-    root : in-place (root height and rotation from the training data, no travel) or
-        learned (root height, body-frame speeds and yaw rate modelled, integrated on output)
-
-    DMP
-    ---
-    n_bases, fit (rollout|ridge|lwr), width (spacing|research), rhythmic, period,
-    alpha, scaled, regularization
-
-    Networks (``ae``, ``aedmp-observer``, ``aedmp``)
-    --------
-    latent, layers (encoder sizes ending in ``latent``; default 60,42,25,latent),
-    activation (tanh|softsign|sin), tied, steps, lr, lr_schedule (cosine|constant),
-    optimizer (adam|adadelta), batch_size (demonstrations per movement and step;
-    default all), seed, device (cpu|cuda|auto), loss_space (degrees: channels
-    weighted by their variance, as evaluation measures them; or normalised),
-    ae_weight (weight of the plain reconstruction beside the DMP's in ``aedmp``),
-    force_weight (lambda of ``aedmp-observer``), sparsity (mu, L1 of the latent),
-    dmp_layer (rollout|one-step), dmp_weights (closed-form|learned), noise
-    (masking|gaussian|salt-pepper|limbs), noise_level, noise_input (indicator:
-    a mask input beside the values; inverted: survivors scaled by 1/(1-p);
-    research: first-layer weights scaled by (1-p) at test time).
-    """
-
-    model: str = "aedmp"
-    channels: tuple[str, ...] = ()
-    constant_threshold: float = 1e-3
-    resample: int | None = None
-    root: str = "in-place"
-    n_bases: int = 40
-    fit: str = "rollout"
-    width: str = "spacing"
-    rhythmic: bool = False
-    period: float | None = None
-    alpha: float = 10.0
-    scaled: bool = False
-    regularization: float = 1e-6
+    model: str = setting("aedmp", "Model kind (see `mocapdmp train --help` for the registered ones).",
+                         section="model", key="kind", cli="--model", metavar="KIND")  # fmt: skip
+    # data
+    channels: tuple[str, ...] = setting((), "Bones, channels or groups to model (default: the joint channels).",
+                                        section="data", metavar="NAMES")  # fmt: skip
+    constant_threshold: float = setting(NEAR_CONSTANT_STD, "Std (angle unit) below which a channel counts as constant.",
+                                        section="data", metavar="STD")  # fmt: skip
+    resample: int | None = setting(None, "Frames per demonstration (default: each label's median length).",
+                                   section="data", metavar="FRAMES", min=4)  # fmt: skip
+    root: str = setting("in-place", "Root: in-place (height and rotation from the data, no travel) or learned "
+                        "(height, body-frame speeds and yaw rate modelled, integrated on output).",
+                        section="data", choices=("in-place", "learned"))  # fmt: skip
+    # DMP
+    n_bases: int = setting(40, "Basis functions per DMP.", section="dmp", key="basis", cli="--basis", metavar="N", min=1)
+    fit: str = setting("rollout", "DMP fit.", section="dmp", choices=("rollout", "ridge", "lwr"))
+    width: str = setting("spacing", "Basis width rule.", section="dmp", choices=("spacing", "research"))
+    rhythmic: bool = setting(False, "Periodic DMPs (walk on for any number of cycles).", section="dmp")
+    period: float | None = setting(None, "Period in seconds (rhythmic; default: estimated).", section="dmp",
+                                   metavar="SECONDS")  # fmt: skip
+    alpha: float = setting(10.0, "Gain alpha of the transformation system (beta = alpha / 4).", section="dmp", metavar="A")
+    scaled: bool = setting(False, "Scale the forcing term by s (g - y0) (Ijspeert 2013).", section="dmp")
+    regularization: float = setting(1e-6, "Relative ridge regularisation of the DMP fits.", section="dmp", metavar="R")
     # networks
-    latent: int = 5
-    layers: tuple[int, ...] | None = None
-    activation: str = "tanh"
-    tied: bool = False
-    steps: int = 3000
-    lr: float = 1e-2
-    lr_schedule: str = "cosine"
-    optimizer: str = "adam"
-    batch_size: int | None = None
-    seed: int = 0
-    device: str = "cpu"
-    loss_space: str = "degrees"
-    ae_weight: float = 0.1
-    force_weight: float = 1.0
-    sparsity: float = 0.0
-    dmp_layer: str = "rollout"
-    dmp_weights: str = "closed-form"
-    dmp_share: str = "movement"
-    noise: str | None = None
-    noise_level: float = 0.05
-    noise_input: str = "indicator"
+    latent: int = setting(5, "Latent size.", section="network", metavar="K", min=1)
+    layers: tuple[int, ...] | None = setting(None, "Encoder sizes ending in the latent size (default 60,42,25,LATENT).",
+                                             section="network", metavar="SIZES")  # fmt: skip
+    activation: str = setting("tanh", "Hidden-layer activation.", section="network", choices=("tanh", "softsign", "sin"))
+    tied: bool = setting(False, "Decoder weights are the encoder's, transposed.", section="network")
+    # training
+    steps: int = setting(3000, "Training steps.", section="training", metavar="N", min=0)
+    lr: float = setting(1e-2, "Learning rate (Adadelta: the thesis used 0.1).", section="training", metavar="LR")
+    lr_schedule: str = setting("cosine", "Learning-rate schedule (cosine decays to 1%).", section="training",
+                               choices=("cosine", "constant"))  # fmt: skip
+    optimizer: str = setting("adam", "Optimizer.", section="training", choices=("adam", "adadelta"))
+    batch_size: int | None = setting(None, "Demonstrations per movement and step (default: all).", section="training",
+                                     metavar="N", min=1)  # fmt: skip
+    loss_space: str = setting("degrees", "Loss over channels weighted by their variance (as evaluation measures "
+                              "them) or in normalised units.", section="training", choices=("degrees", "normalised"))  # fmt: skip
+    ae_weight: float = setting(0.1, "aedmp: weight of the plain reconstruction beside the DMP's.", section="training",
+                               metavar="W")  # fmt: skip
+    force_weight: float = setting(1.0, "aedmp-observer: lambda, the weight of the forcing-term error.",
+                                  section="training", cli="--lambda", metavar="LAMBDA")  # fmt: skip
+    sparsity: float = setting(0.0, "mu: L1 weight of the latent (sparse AE-DMP).", section="training", metavar="MU")
+    dmp_layer: str = setting("rollout", "aedmp: the DMP layer, a free rollout or the thesis's one-step prediction.",
+                             section="training", choices=("rollout", "one-step"))  # fmt: skip
+    dmp_weights: str = setting("closed-form", "Forcing weights of the DMP layer.", section="training",
+                               choices=("closed-form", "learned"))  # fmt: skip
+    dmp_share: str = setting("movement", "Closed-form weights per movement, or per demonstration (better for "
+                             "reconstruction).", section="training", choices=("movement", "demo"))  # fmt: skip
+    # denoising
+    noise: str | None = setting(None, "Denoising: corrupt the encoder's inputs while training.", section="noise",
+                                key="kind", choices=("masking", "gaussian", "salt-pepper", "limbs"))  # fmt: skip
+    noise_level: float = setting(0.05, "Probability (or std for gaussian).", section="noise", key="level", metavar="P")
+    noise_input: str = setting("indicator", "How missing inputs reach the encoder: a mask indicator beside the "
+                               "values, survivors scaled by 1/(1-p), or the thesis's (1-p) first-layer scaling.",
+                               section="noise", key="input", choices=("indicator", "inverted", "research"))  # fmt: skip
+    # runtime
+    seed: int = setting(0, "Random seed (repeatable runs on one machine).", section="runtime", metavar="N")
+    device: str = setting("cpu", "Where to train.", section="runtime", choices=("cpu", "cuda", "auto"))
 
     def __post_init__(self) -> None:
         if self.n_bases < 1:
@@ -90,6 +131,69 @@ class TrainConfig:
         if self.layers is not None:
             object.__setattr__(self, "layers", tuple(int(n) for n in self.layers))
 
+    # --- the settings as the CLI and files see them --------------------------------
+    @classmethod
+    def settings(cls) -> tuple[Setting, ...]:
+        """Every field with its dotted name, option, help and type."""
+        types = field_types(cls)
+        out = []
+        for f in dataclasses.fields(cls):
+            meta = f.metadata
+            section = meta.get("section", "training")
+            key = meta.get("key") or f.name
+            out.append(
+                Setting(
+                    name=f.name,
+                    dotted=f"{section}.{key}",
+                    cli=meta.get("cli") or "--" + f.name.replace("_", "-"),
+                    help=meta.get("help", ""),
+                    default=f.default,
+                    annotation=types[f.name],
+                    choices=tuple(meta.get("choices") or ()),
+                    metavar=meta.get("metavar"),
+                    min=meta.get("min"),
+                )
+            )
+        return tuple(out)
+
+    @classmethod
+    def by_dotted(cls) -> dict[str, Setting]:
+        return {s.dotted: s for s in cls.settings()}
+
+    def with_values(self, values: Mapping[str, Any], *, what: str = "--set") -> TrainConfig:
+        """This configuration with settings changed by dotted name (``{"dmp.basis": "20"}``; text or values)."""
+        table = self.by_dotted()
+        changes: dict[str, Any] = {}
+        for dotted, value in values.items():
+            if dotted not in table:
+                raise UnknownNameError(f"setting ({what})", dotted, table)
+            s = table[dotted]
+            changes[s.name] = coerce(value, s.annotation, what=f"{what} {dotted}")
+        return dataclasses.replace(self, **changes)
+
+    def with_file(self, data: Mapping[str, Any], *, path: str) -> TrainConfig:
+        """This configuration with the settings of a parsed configuration file (sections of keys)."""
+        return self.with_values(dict(_flatten(data)), what=f"{path}:")
+
+    def sections(self) -> dict[str, dict[str, Any]]:
+        """The configuration by section and key (what a configuration file holds), JSON-able."""
+        out: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+        data = self.to_json()
+        for s in self.settings():
+            section, key = s.dotted.split(".", 1)
+            out.setdefault(section, {})[key] = data[s.name]
+        return {k: v for k, v in out.items() if v}
+
+    def to_toml(self) -> str:
+        """The configuration as a TOML file for ``train --config`` (unset optional settings left out)."""
+        lines = ["# mocapdmp training configuration (train --config FILE.toml)"]
+        for section, items in self.sections().items():
+            body = [f"{key} = {_toml_value(v)}" for key, v in items.items() if v is not None]
+            if body:
+                lines += ["", f"[{section}]", *body]
+        return "\n".join(lines) + "\n"
+
+    # --- JSON (checkpoints) -------------------------------------------------------
     def to_json(self) -> dict[str, Any]:
         out = dataclasses.asdict(self)
         out["channels"] = list(self.channels)
@@ -108,3 +212,23 @@ class TrainConfig:
 
     def replace(self, **changes: Any) -> TrainConfig:
         return dataclasses.replace(self, **changes)
+
+
+def _flatten(data: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:
+    """``{"dmp": {"basis": 20}}`` to ``("dmp.basis", 20)``."""
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            yield from _flatten(value, prefix=f"{name}.")
+        else:
+            yield name, value
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'

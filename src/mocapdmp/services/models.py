@@ -103,6 +103,11 @@ def resume_config(model: Model, *, steps: int | None = None, device: str | None 
     return config.replace(**changes)
 
 
+def training_config(path: str | PathLike[str]) -> TrainConfig:
+    """The resolved training configuration a checkpoint was trained with (no weights are loaded)."""
+    return TrainConfig.from_json(read_checkpoint(path).config)
+
+
 def load_model(path: str | PathLike[str]) -> Model:
     """Read a checkpoint file into its model."""
     return model_from_checkpoint(read_checkpoint(path))

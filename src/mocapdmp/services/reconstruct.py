@@ -21,7 +21,8 @@ from ..core.errors import ConfigError, DataError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import is_rotation
 from ..models import Model
-from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class, model_view
+from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
+from ..models.reconstruction.method import model_view
 from ..models.rootmotion import DERIVED
 
 __all__ = ["DEFAULT_METHOD", "METHODS", "ReconstructResult", "parse_frames", "reconstruct", "reconstruct_to_file"]
