@@ -157,7 +157,7 @@ def part4(walk, n_steps: int) -> str:
     from mocapdmp.models import prepare
     from mocapdmp.models.neural import AEDMPModel, Trainer
     from mocapdmp.core import no_progress
-    from mocapdmp.nn import dmp as tdmp
+    import _torch_reference as tdmp
 
     cfg = TrainConfig()
     trainer = Trainer(AEDMPModel, prepare([walk], cfg), cfg, no_progress, None)
@@ -169,7 +169,7 @@ def part4(walk, n_steps: int) -> str:
         # the straightforward layer: closed-form weights, then a Python loop over frames for the rollout
         z = trainer.net.encode(x)
         z0, zd0, g = layer.start_state(z)
-        w = tdmp.fit_weights("rollout", z, layer.basis, **kw)
+        w = tdmp.fit_weights(z, layer.basis, **kw)
         z_dmp = tdmp.rollout_loop(z0, zd0, g, (layer.basis @ w)[None].expand_as(z), **kw)
         both = trainer.net.decode(torch.stack([z, z_dmp]))
         return trainer.mse(both[1], x) + 0.1 * trainer.mse(both[0], x)

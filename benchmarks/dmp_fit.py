@@ -90,8 +90,6 @@ def theirs(y: np.ndarray, repeats: int) -> list[list[object]] | str:
 def throughput(repeats: int) -> list[list[object]]:
     import torch
 
-    from mocapdmp.nn import dmp as tdmp
-
     B, T, C = 1000, 358, 5
     rng = np.random.default_rng(0)
     f = rng.normal(size=(B, T, C))
@@ -104,7 +102,11 @@ def throughput(repeats: int) -> list[list[object]]:
         t = median_time(lambda: fn(y0, yd0, g, f, **kw), repeats)
         rows.append([name, "forward", f"{t * 1e3:.1f}", f"{frames / t:,.0f}"])
     tt = [torch.tensor(a, dtype=torch.float32) for a in (y0, yd0, g, f)]
-    for name, fn in (("torch matrix", tdmp.rollout_matrix), ("torch step loop", tdmp.rollout_loop)):
+    reference = rollout_matrix(y0, yd0, g, f, **kw)
+    import _torch_reference as ref
+
+    for name, fn in (("torch matrix", ref.rollout_matrix), ("torch step loop", ref.rollout_loop)):
+        assert np.allclose(fn(*tt, **kw).numpy(), reference, atol=1e-3 * np.abs(reference).max())
         t = median_time(lambda: fn(*tt, **kw), repeats)
         rows.append([name, "forward", f"{t * 1e3:.1f}", f"{frames / t:,.0f}"])
         ft = tt[3].clone().requires_grad_(True)

@@ -134,7 +134,8 @@ def test_generate_interpolate_export_bvh(cmu35, tmp_path):
     assert "started from run" in r.stdout and "decoded goal is" in r.stdout
     out = tmp_path / "i.amc"
     r = run("interpolate", model, "--from", "walk", "--to", "run", "--center", 75, "--frames", 150, "--out", out)
-    assert r.exit_code == 0, r.stderr and "crosses 0.5 at frame 75" in r.stdout
+    assert r.exit_code == 0, r.stderr
+    assert "eta crosses 0.5 at frame 75" in r.stdout
     motion = read_amc(out, read_asf(asf), fps=30)
     assert motion.n_frames == 150
     r = run("interpolate", model, "--from", "walk", "--to", "run", "--eta", 0.5, "--reverse", "--out", tmp_path / "jog.h5")

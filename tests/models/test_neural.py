@@ -6,8 +6,9 @@ import h5py
 import numpy as np
 import pytest
 
-from mocapdmp.core import ConfigError, DataError, SchemaVersionError, UnknownNameError
-from mocapdmp.models import TrainConfig
+from mocapdmp.core import ConfigError, DataError, SchemaVersionError, SkeletonMismatchError, UnknownNameError
+from mocapdmp.models import TrainConfig, model_kinds
+from mocapdmp.models.neural import NeuralModel
 from mocapdmp.services import evaluate, load_model, save_model, train, train_to_file
 
 TINY = dict(layers=(12, 3), latent=3, steps=60, n_bases=10)
@@ -18,11 +19,7 @@ def walk_short(walk_120):
     return walk_120.frames(0, 150)
 
 
-KINDS = [
-    dict(model="pca-dmp", latent=3),
-    dict(model="ae", **TINY),
-    dict(model="aedmp-observer", **TINY),
-    dict(model="aedmp", **TINY),
+KINDS = [dict(model=kind, **TINY) for kind in model_kinds()] + [  # every registered kind, then variants
     dict(model="aedmp", dmp_layer="one-step", dmp_weights="learned", **TINY),
     dict(model="aedmp", tied=True, activation="sin", optimizer="adadelta", lr=0.1, **TINY),
     dict(model="aedmp", noise="masking", noise_input="research", **TINY),
@@ -40,11 +37,11 @@ def test_each_kind_trains_saves_loads_evaluates_generates(walk_short, tmp_path, 
     np.testing.assert_array_equal(g1.values, g2.values)  # bit for bit
     assert g1.is_complete and g1.n_frames == int(round(149 * 1.5)) + 1
     z = again.encode(walk_short.select(again.channels).values)
-    assert z.shape == (150, 3)
+    assert z.shape == (150, 50 if kw["model"] == "dmp" else 3)
     np.testing.assert_array_equal(z, model.encode(walk_short.select(model.channels).values))
     result = evaluate(again, [walk_short])
     assert np.isfinite(result.mean_rmse_deg) and result.motions[0].frames == 150
-    if kw["model"] != "pca-dmp":
+    if isinstance(again, NeuralModel):
         hist = again.history["total"]
         assert len(hist) == kw["steps"] and hist[-1] < hist[0]  # the loss falls
         with h5py.File(path) as f:
@@ -52,7 +49,7 @@ def test_each_kind_trains_saves_loads_evaluates_generates(walk_short, tmp_path, 
             assert f["history/total"].shape == (kw["steps"],)
 
 
-def test_default_aedmp_beats_the_per_joint_dmp_quickly(walk_short):
+def test_default_aedmp_reproduces_a_short_walk(walk_short):
     # a smoke check of the default settings on a short clip (the real figures are in the benchmarks)
     model = train([walk_short], TrainConfig(steps=400))
     assert evaluate(model, [walk_short]).mean_rmse_deg < 1.0
@@ -61,8 +58,13 @@ def test_default_aedmp_beats_the_per_joint_dmp_quickly(walk_short):
 def test_denoising_only_in_training(walk_short):
     model = train([walk_short], TrainConfig(noise="masking", noise_level=0.5, **TINY))
     values = walk_short.select(model.channels).values
-    # evaluation sees clean inputs: encoding is deterministic
-    np.testing.assert_array_equal(model.encode(values), model.encode(values))
+    # evaluation sees clean inputs: the encoding is the network's on the clean frames with every input observed
+    import torch
+
+    x = torch.as_tensor(model.normalise(values), dtype=torch.float32)
+    with torch.no_grad():
+        clean = model.network.encode(x, torch.ones_like(x)).double().numpy()
+    np.testing.assert_allclose(model.encode(values), clean, rtol=0, atol=1e-6)
     from mocapdmp.models import prepare
     from mocapdmp.models.neural import AEDMPModel, Trainer
     from mocapdmp.core import no_progress
@@ -163,7 +165,7 @@ def test_mismatched_channels(walk_short, tiny_skeleton, tiny_amc):
     from mocapdmp.io import read_amc
 
     other = read_amc(tiny_amc, tiny_skeleton, fps=120)
-    with pytest.raises(Exception, match="same skeleton"):
+    with pytest.raises(SkeletonMismatchError, match="same skeleton"):
         train([walk_short, other], TrainConfig(**TINY))
     with pytest.raises(DataError, match="no motions"):
         train([], TrainConfig(**TINY))

@@ -34,6 +34,49 @@ def test_free_rollout_layer_equals_numpy_dmp(fit):
     assert sysd["goal"] == "last"
 
 
+@pytest.mark.parametrize("tau", [1.0, 0.4])
+def test_layer_rollout_solves_the_ode(tau):
+    """Independent of the numpy DMP and its exact discretisation: the layer's rollout against scipy's ODE solver.
+
+    ``tau^2 ydd = alpha (beta (g - y) - tau yd) + f(t)`` with the forcing term
+    the layer used, held linear between frames, integrated by RK45 to 1e-11.
+    """
+    from scipy.integrate import solve_ivp
+
+    z = latent_demos(D=2, T=50, K=2, seed=4)
+    dt, alpha, beta = 1 / 30, 10.0, 2.5
+    dmp = DiscreteDMP(n_bases=8)
+    basis = dmp.setup(50, dt)
+    layer = LatentDMP(basis, dt=dt, alpha=alpha, beta=beta, tau=tau, n_dims=2, n_demos=2, dtype=torch.float64)
+    out, w = layer(torch.tensor(z))
+    force = basis @ w.numpy()  # (T, K), the same weights for both demonstrations
+    t_frames = np.arange(50) * dt
+    for d in range(2):
+        y0, g = z[d, 0], z[d, -1]
+        yd0 = (-1.5 * z[d, 0] + 2.0 * z[d, 1] - 0.5 * z[d, 2]) / dt
+
+        def rhs(t, x, g=g):  # type: ignore[no-untyped-def]
+            y, yd = x[:2], x[2:]
+            f = np.array([np.interp(t, t_frames, force[:, k]) for k in range(2)])
+            return np.concatenate([yd, (alpha * (beta * (g - y) - tau * yd) + f) / tau**2])
+
+        sol = solve_ivp(rhs, (0, t_frames[-1]), np.concatenate([y0, yd0]), t_eval=t_frames, rtol=1e-11, atol=1e-12,
+                        max_step=dt / 4)  # fmt: skip
+        np.testing.assert_allclose(out[d].numpy(), sol.y[:2].T, rtol=0, atol=1e-7 * np.abs(z).max())
+
+
+def test_target_force_equals_numpy():
+    from mocapdmp.dmp import target_force as np_target_force
+    from mocapdmp.nn.layers import target_force
+
+    z = latent_demos(D=2, T=40, K=3, seed=2)
+    goal = z.mean(axis=1)
+    for g in (None, goal):
+        ref = np_target_force(z, 1 / 40, alpha=10, beta=2.5, tau=0.7, goal=g)
+        got = target_force(torch.tensor(z), 1 / 40, alpha=10, beta=2.5, tau=0.7, goal=None if g is None else torch.tensor(g))
+        np.testing.assert_allclose(got.numpy(), ref, rtol=1e-12, atol=1e-9)
+
+
 def test_rhythmic_layer_equals_numpy():
     t = np.arange(200) / 50
     z = np.stack([np.sin(2 * np.pi * t / 1.1), np.cos(2 * np.pi * t / 1.1) + 0.3 * np.sin(4 * np.pi * t / 1.1)], axis=1)[None]

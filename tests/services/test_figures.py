@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from mocapdmp.core import ConfigError, UnknownNameError
@@ -28,6 +29,54 @@ def test_each_kind_writes_an_image(tiny, tmp_path, kind, suffix):
     assert len(data) > 2000
     assert data[:4] == b"\x89PNG" if suffix == ".png" else b"<svg" in data[:2000]
     assert sorted(p.name for p in tmp_path.iterdir()) == [f"f{suffix}"]  # no temporary file left
+
+
+def lines(ax):  # type: ignore[no-untyped-def]
+    return [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+
+
+def test_each_figure_draws_what_it_names(tiny):
+    from mocapdmp.services.figures import PLOTS
+
+    model, motions = tiny
+    req = PlotRequest(model=model, model_name="tiny.h5", motions=motions, motion=motions[0].name)
+    walk = motions[0]
+    T = walk.n_frames
+
+    fig = PLOTS["loss"](req)
+    (ax,) = fig.axes
+    assert ax.get_xlabel() == "training step" and ax.get_yscale() == "log"
+    assert {ln.get_label() for ln in lines(ax)} == set(model.history)
+    assert all(ln.get_xdata()[-1] == len(model.history["total"]) for ln in lines(ax))
+
+    (ax,) = PLOTS["rmse"](req).axes
+    assert len(ax.patches) == len(model.channels) and ax.get_ylabel() == "RMSE (degrees)"
+    assert [t.get_text() for t in ax.get_xticklabels()] == list(model.channels)
+
+    (ax,) = PLOTS["joints"](req).axes
+    truth, generated = lines(ax)
+    np.testing.assert_allclose(truth.get_ydata(), walk.column("rtibia.rx"), atol=1e-9)
+    assert len(generated.get_ydata()) == T and ax.get_ylabel() == "rtibia.rx (degrees)"
+
+    axes = PLOTS["forcing"](req).axes
+    assert len(axes) == 3 and all(len(lines(a)) == 2 for a in axes)  # target and learned per latent dimension
+
+    axes = PLOTS["latent"](req).axes
+    assert len(axes) == 3 * 3 and axes[-1].get_xlabel() == "z3"
+
+    eta_ax, z_ax = PLOTS["interpolation"](PlotRequest(model=model, model_name="m", center=40, frames=90)).axes
+    (eta,) = lines(eta_ax)
+    e = eta.get_ydata()
+    assert len(e) == 90 and e[0] < 0.01 and e[-1] > 0.99 and abs(e[40] - 0.5) < 1e-9
+    assert len(lines(z_ax)) == 3
+
+    top, bottom = PLOTS["reconstruction"](req).axes
+    truth, filled = lines(top)
+    np.testing.assert_allclose(truth.get_ydata(), walk.column("rtibia.rx"), atol=1e-9)
+    np.testing.assert_array_equal(filled.get_ydata()[: T // 2], truth.get_ydata()[: T // 2])  # observed half kept
+    assert "missing" in [t.get_text() for t in top.get_legend().get_texts()]
+    (error,) = lines(bottom)
+    np.testing.assert_allclose(error.get_ydata(), filled.get_ydata() - truth.get_ydata(), atol=1e-9)
 
 
 def test_figure_errors(tiny, tmp_path):

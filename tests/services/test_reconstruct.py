@@ -59,10 +59,14 @@ def test_nan_gaps_are_found_and_filled(dae, clip):
     np.testing.assert_array_equal(r.motion.values[ok], v[ok])
 
 
-def test_latent_is_better_than_the_mean(dae, clip):
-    latent = reconstruct(dae, clip, missing=["rtibia"], method="latent").mean_rmse_deg
-    mean = reconstruct(dae, clip, missing=["rtibia"], method="mean").mean_rmse_deg
-    assert latent < mean
+def test_latent_beats_the_mean_on_a_walk_it_never_saw(cmu35_30fps):
+    model = train([cmu35_30fps[n] for n in (1, 2, 3, 4)],
+                  TrainConfig(layers=(16, 4), latent=4, steps=300, n_bases=12, noise="limbs", noise_level=0.5))  # fmt: skip
+    unseen = cmu35_30fps[7]
+    for missing in (["rtibia"], ["right-leg"]):
+        errors = {m: reconstruct(model, unseen, missing=missing, frames="30:", method=m).mean_rmse_deg
+                  for m in ("latent", "mean")}  # fmt: skip
+        assert errors["latent"] < errors["mean"], (missing, errors)
 
 
 def test_other_frame_rate_is_resampled(dae, clip):

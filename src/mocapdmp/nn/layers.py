@@ -30,12 +30,24 @@ from torch import nn
 from ..core.errors import UnknownNameError
 from ..dmp import system as npsys
 from ..dmp.fit import DEFAULT_REGULARIZATION
-from .dmp import target_force
 
 LAYER_MODES = ("rollout", "one-step")
 SHARE_MODES = ("movement", "demo")
 WEIGHT_MODES = ("closed-form", "learned")
 FORCE_FITS = ("rollout", "ridge")
+
+
+def target_force(
+    y: torch.Tensor, dt: float, *, alpha: float, beta: float, tau: float = 1.0, goal: torch.Tensor | None = None
+) -> torch.Tensor:
+    """``tau^2 ydd - alpha (beta (g - y) - tau yd)``, shape (..., T, C), with derivatives as :func:`numpy.gradient`.
+
+    ``goal`` (..., C) defaults to the last frame.
+    """
+    (yd,) = torch.gradient(y, spacing=dt, dim=-2, edge_order=2)
+    (ydd,) = torch.gradient(yd, spacing=dt, dim=-2, edge_order=2)
+    g = y[..., -1, :] if goal is None else goal
+    return tau**2 * ydd - alpha * (beta * (g.unsqueeze(-2) - y) - tau * yd)
 
 
 def _t(a: np.ndarray, dtype: torch.dtype) -> torch.Tensor:
