@@ -56,6 +56,12 @@ def test_demo_embedded_default(tmp_path):
                  "figures/loss.png", "figures/latent.png", "figures/render.gif", "data/demo.asf"):  # fmt: skip
         assert (out / name).stat().st_size > 0, name
         assert f"`{name}`" in report
+    # the report shows its figures, each an image that exists
+    import re
+
+    shown = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", report)
+    assert "figures/interpolation.png" in shown and "figures/render.gif" in shown
+    assert all((out / p).stat().st_size > 0 for p in shown)
     # the exported pair plays: the AMC reads on the written ASF
     assert read_amc(out / "walk-to-run.amc", read_asf(out / "data" / "demo.asf"), fps=30).n_frames == 150
     # never over an existing demo without --force

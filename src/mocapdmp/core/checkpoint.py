@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from .errors import UnknownNameError
 from .skeleton import Skeleton
 
 Scalar = int | float | str | bool
@@ -77,9 +76,3 @@ class Checkpoint:
     @property
     def labels(self) -> tuple[str, ...]:
         return tuple(m.label for m in self.movements)
-
-    def movement(self, label: str) -> MovementState:
-        for m in self.movements:
-            if m.label == label:
-                return m
-        raise UnknownNameError("movement", label, self.labels)

@@ -5,7 +5,7 @@ Every function draws on matplotlib objects it is given or creates through
 and matplotlib is imported only when a figure is drawn.
 """
 
-from .figures import (
+from .charts import (
     new_figure,
     plot_forcing,
     plot_interpolation,

@@ -56,7 +56,7 @@ def render_motion(
         raise ConfigError(f"--out {out}: expected .gif, .mp4 or .png")
     if suffix == ".mp4" and shutil.which("ffmpeg") is None:
         raise ConfigError("MP4 needs ffmpeg, which is not installed here; write a .gif instead (or install ffmpeg)")
-    from .figures import new_figure
+    from .charts import new_figure
 
     n_frames = min(p.positions.shape[0] for p in poses)
     # feet on the floor: the ground plane at the lowest foot height of all poses

@@ -50,6 +50,11 @@ class DemoReport:
         lines += [f"| {k} | {v:.3f} |" for k, v in self.measured.items()]
         if self.notes:
             lines += ["", "## Notes", ""] + [f"- {n}" for n in self.notes]
+        images = [p for p in self.files if p.suffix.lower() in (".png", ".gif")]
+        if images:
+            lines += ["", "## Figures", ""]
+            for p in images:
+                lines += [f"### {p.stem}", "", f"![{p.stem}]({p.relative_to(self.out).as_posix()})", ""]
         lines += ["", "## Files", ""]
         lines += [f"- `{p.relative_to(self.out)}`" for p in self.files]
         return "\n".join(lines) + "\n"
