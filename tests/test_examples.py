@@ -23,7 +23,7 @@ def test_example_runs(cmu35, tmp_path, script, extra):
     proc = subprocess.run(
         [sys.executable, str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
          "--fps", "30", "--out", str(out), *extra],  # fmt: skip
-        capture_output=True, text=True, cwd=tmp_path, timeout=300,
+        capture_output=True, text=True, cwd=tmp_path,
     )
     assert proc.returncode == 0, proc.stderr
     assert "wrote" in proc.stdout

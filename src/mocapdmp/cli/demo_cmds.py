@@ -51,7 +51,9 @@ def fetch_cmu_cmd(
     subject: Annotated[int, typer.Argument(help="CMU subject number, e.g. 35.")],
     trials: Annotated[Optional[str], typer.Option("--trials", help="Trials, e.g. 1-16,28 (default: every trial found).")] = None,
     out_dir: Annotated[Path, typer.Option("--out", help="Folder to download into.")] = Path("cmu"),
-    base_url: Annotated[str, typer.Option("--base-url", help="Where the database lives.")] = "http://mocap.cs.cmu.edu",
+    base_url: Annotated[
+        str, typer.Option("--base-url", envvar="MOCAPDMP_CMU_URL", help="Where the database lives (or a mirror of it).", metavar="URL")
+    ] = "http://mocap.cs.cmu.edu",
     retries: Annotated[int, typer.Option("--retries", min=0, help="Retries per file, with backoff.")] = 4,
 ) -> None:
     """Download a subject's ASF and AMC files from the CMU Graphics Lab Motion Capture Database."""

@@ -1,0 +1,91 @@
+"""Every command shown in README.md and docs/guide.md runs as written, in order, on the shared CMU data.
+
+Each document's ``bash`` and ``python`` blocks run one after another in one
+working folder (what a block writes, the next one reads), where ``cmu35``
+is the shared subject-35 folder and ``mocapdmp fetch-cmu`` downloads from a
+local mirror of it (``MOCAPDMP_CMU_URL``). The two set-up commands of the
+README (``pip install ...``) are CI's own job and are not rerun here.
+"""
+
+from __future__ import annotations
+
+import functools
+import http.server
+import os
+import re
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from .helpers import ROOT
+
+DOCUMENTS = ["README.md", "docs/guide.md"]
+SETUP_MARKERS = ("<!-- main-command -->", "<!-- test-command -->")
+
+
+def blocks(path: Path) -> list[tuple[int, str, str]]:
+    """``(line, language, code)`` of every bash and python block, without the set-up commands."""
+    out = []
+    lines = path.read_text().splitlines()
+    i = 0
+    while i < len(lines):
+        m = re.match(r"^```(bash|python)\s*$", lines[i])
+        if not m:
+            i += 1
+            continue
+        start = i
+        setup = i > 0 and lines[i - 1].strip() in SETUP_MARKERS
+        i += 1
+        body = []
+        while i < len(lines) and not lines[i].startswith("```"):
+            body.append(lines[i])
+            i += 1
+        i += 1
+        if m.group(1) == "bash":
+            body = [ln for ln in body if not ln.lstrip().startswith("pip install")]
+        if not setup and any(ln.strip() and not ln.lstrip().startswith("#") for ln in body):
+            out.append((start + 1, m.group(1), "\n".join(body) + "\n"))
+    return out
+
+
+def test_the_documents_have_commands():
+    for doc in DOCUMENTS:
+        found = blocks(ROOT / doc)
+        assert len(found) >= 5, doc
+        assert any("mocapdmp train" in code for _, _, code in found), doc
+
+
+@pytest.fixture()
+def mirror(cmu35):
+    """A local HTTP server with the CMU database's layout: /subjects/35/35.asf and 35_01.amc (the published files)."""
+    root = cmu35
+
+    class Handler(http.server.SimpleHTTPRequestHandler):
+        def translate_path(self, path: str) -> str:
+            name = path.rsplit("/", 1)[-1]
+            if path.startswith("/subjects/35/") and name in ("35.asf", "35_01.amc"):
+                return str(root / name)
+            return str(root / "no-such-file")
+
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(Handler, directory=str(root)))
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{server.server_address[1]}"
+    server.shutdown()
+
+
+@pytest.mark.parametrize("doc", DOCUMENTS)
+def test_every_command_runs(doc, cmu35, mirror, tmp_path):
+    (tmp_path / "cmu35").symlink_to(cmu35)
+    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120"}
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    for line, language, code in blocks(ROOT / doc):
+        cmd = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]
+        proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
+        assert proc.returncode == 0, f"{doc}, block at line {line} failed:\n{code}\n{proc.stderr[-3000:]}"
