@@ -1,9 +1,12 @@
-"""Shared fixtures: the tiny hand-written files and the real CMU subject-35 data.
+"""Shared fixtures: the tiny hand-written files and the real CMU subject-35 and Bandai-Namco data.
 
 The CMU data is read from ``../shared/data/cmu35`` beside the repository
-(or from ``$MOCAPDMP_CMU35``); it is never copied into the repository. If it
-is missing, every test that needs it fails with a clear message: it is not
-skipped.
+(or from ``$MOCAPDMP_CMU35``), the Bandai-Namco BVH files from
+``../shared/data/bandai1`` (or ``$MOCAPDMP_BANDAI1``); neither is ever
+copied into the repository. If one is missing, every test that needs it
+fails with a clear message: it is not skipped.
+
+Bandai-Namco-Research-Motiondataset, Bandai Namco Research Inc., CC BY-NC 4.0.
 """
 
 from __future__ import annotations
@@ -32,6 +35,29 @@ def cmu35() -> Path:
             f"the CMU subject-35 test data is missing ({', '.join(missing)}); "
             "the suite expects ../shared/data/cmu35 beside the repository "
             "(or set MOCAPDMP_CMU35 to its folder)",
+            pytrace=False,
+        )
+    return path
+
+
+BANDAI1_FILES = 18
+
+
+def _bandai1_dir() -> Path:
+    env = os.environ.get("MOCAPDMP_BANDAI1")
+    return Path(env) if env else ROOT.parent / "shared" / "data" / "bandai1"
+
+
+@pytest.fixture(scope="session")
+def bandai1() -> Path:
+    """The folder of the 18 Bandai-Namco BVH walks and runs (walk_<style>_00N.bvh, run_<style>_001.bvh)."""
+    path = _bandai1_dir()
+    found = sorted(path.glob("*.bvh")) if path.is_dir() else []
+    if len(found) != BANDAI1_FILES:
+        pytest.fail(
+            f"the Bandai-Namco test data is missing or incomplete ({path}: {len(found)} of {BANDAI1_FILES} "
+            "BVH files); the suite expects ../shared/data/bandai1 beside the repository "
+            "(or set MOCAPDMP_BANDAI1 to its folder)",
             pytrace=False,
         )
     return path

@@ -144,7 +144,7 @@ def test_generate_interpolate_export_bvh(cmu35, tmp_path):
     assert r.exit_code == 0, r.stderr
     from mocapdmp.io.bvh import read_bvh
 
-    assert read_bvh(bvh).motion.shape[0] == 150
+    assert read_bvh(bvh).n_frames == 150
     r = run("export-bvh", tmp_path / "jog.h5", "--out", tmp_path / "jog.bvh")
     assert r.exit_code == 0, r.stderr
     for args, text in [

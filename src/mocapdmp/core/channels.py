@@ -1,8 +1,10 @@
-"""Choosing channels: by bone, by channel name, by named group; the joint channels.
+"""Choosing channels: by bone or joint, by channel name, by named group; the joint channels.
 
-Groups (``right-leg``, ``upper-body``, ...) name bones of the CMU skeleton;
-a group member the skeleton lacks is left out, so the groups also work on
-skeletons with fewer bones.
+Groups (``right-leg``, ``upper-body``, ...) resolve on the naming schemes
+of :mod:`mocapdmp.core.naming`: CMU's ASF bones (:data:`GROUPS`; a member
+the skeleton lacks is left out, so the groups also work on skeletons with
+fewer bones), and the BVH joints of Mixamo, CMU-BVH, LAFAN1 and
+Bandai-Namco. Bone and joint names are always accepted as they are.
 """
 
 from __future__ import annotations
@@ -12,29 +14,11 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .errors import DataError, UnknownNameError
-from .skeleton import Skeleton
+from .naming import CMU_ASF_GROUPS, group_joints, match_joint
+from .skeleton import Skeleton, body_root, root_chain
 
-_ARM = ("humerus", "radius", "wrist", "hand", "thumb")
-_FOREARM = ("radius", "wrist", "hand", "thumb")
-_LEG = ("femur", "tibia", "foot", "toes")
-_FORELEG = ("tibia", "foot", "toes")
-_TORSO = ("lowerback", "upperback", "thorax")
-_HEAD = ("lowerneck", "upperneck", "head")
-
-GROUPS: dict[str, tuple[str, ...]] = {
-    "right-leg": tuple("r" + b for b in _LEG),
-    "left-leg": tuple("l" + b for b in _LEG),
-    "right-foreleg": tuple("r" + b for b in _FORELEG),
-    "left-foreleg": tuple("l" + b for b in _FORELEG),
-    "right-arm": tuple("r" + b for b in _ARM),
-    "left-arm": tuple("l" + b for b in _ARM),
-    "right-forearm": tuple("r" + b for b in _FOREARM),
-    "left-forearm": tuple("l" + b for b in _FOREARM),
-    "torso": _TORSO,
-    "head": _HEAD,
-    "upper-body": _TORSO + _HEAD + tuple("r" + b for b in _ARM) + tuple("l" + b for b in _ARM),
-}
-"""Named groups of bones."""
+GROUPS: dict[str, tuple[str, ...]] = CMU_ASF_GROUPS
+"""Named groups as CMU ASF bones; :func:`mocapdmp.core.naming.group_joints` resolves them on any skeleton."""
 
 NEAR_CONSTANT_STD = 1e-3
 """Default threshold (in the skeleton's angle unit) below which a channel counts as constant."""
@@ -51,8 +35,11 @@ def resolve_channels(
     Parameters
     ----------
     names
-        Each a bone (``rtibia``: all its channels), a channel (``rtibia.rx``)
-        or a group (``right-leg``).
+        Each a bone or BVH joint (``rtibia``, ``RightUpLeg``: all its
+        channels; a BVH joint also without its ``prefix:``), a channel
+        (``rtibia.rx``), a group (``right-leg``) or ``root`` (ASF: the
+        root; BVH: the joint so named, else the body root, see
+        :func:`mocapdmp.core.skeleton.body_root`).
     skeleton
         The skeleton that defines bones and channels.
     among
@@ -67,7 +54,9 @@ def resolve_channels(
     Raises
     ------
     UnknownNameError
-        For a name that is none of the above; the message lists valid names.
+        For a name that is none of the above; the message lists valid names
+        (:class:`~mocapdmp.core.naming.UnknownSchemeError` for a group on a
+        skeleton of no known naming scheme: it lists the joints).
     """
     if isinstance(names, str):
         names = [names]
@@ -76,7 +65,7 @@ def resolve_channels(
     for name in names:
         found = _channels_of(name, skeleton)
         if found is None:
-            valid = list(GROUPS) + ["root"] + list(skeleton.bone_names) + [
+            valid = list(GROUPS) + ["root"] + [n for n in skeleton.joint_names if n != "root"] + [
                 c for c in skeleton.channels if c in allowed
             ]
             raise UnknownNameError("bone, channel or group", name, valid)
@@ -95,10 +84,12 @@ def _channels_of(name: str, skeleton: Skeleton) -> list[str] | None:
     if name in skeleton.channel_index:
         return [name]
     if name in GROUPS:
-        bones = [b for b in GROUPS[name] if b in skeleton.bone_names]
-        return [c for b in bones for c in _bone_channels(b, skeleton)]
-    if name == "root" or name in skeleton.bone_names:
-        return _bone_channels(name, skeleton)
+        return [c for b in group_joints(name, skeleton) for c in _bone_channels(b, skeleton)]
+    joint = match_joint(name, skeleton)
+    if joint is None and name == "root" and skeleton.is_bvh:
+        joint = body_root(skeleton)
+    if joint is not None:
+        return _bone_channels(joint, skeleton)
     return None
 
 
@@ -111,6 +102,7 @@ def joint_channels(
     channels: Sequence[str],
     *,
     threshold: float = NEAR_CONSTANT_STD,
+    skeleton: Skeleton | None = None,
 ) -> tuple[str, ...]:
     """The default modelling selection: all but the root and nearly constant channels.
 
@@ -122,6 +114,10 @@ def joint_channels(
     threshold : float
         A channel whose standard deviation over all frames is below this
         (in the angle unit; default 1e-3 degrees) is left out.
+    skeleton : Skeleton, optional
+        On a BVH skeleton the "root" left out is every joint from the ROOT
+        down to the body root (Bandai: ``joint_Root`` and ``Hips``); without
+        it, the channels named ``root.*``.
 
     Returns
     -------
@@ -136,6 +132,7 @@ def joint_channels(
     if pooled.shape[1] != len(channels):
         raise DataError(f"{pooled.shape[1]} value columns but {len(channels)} channels")
     std = np.nanstd(pooled, axis=0)
+    roots = set(root_chain(skeleton)) if skeleton is not None else {"root"}
     return tuple(
-        c for c, s in zip(channels, std) if not c.startswith("root.") and np.isfinite(s) and s >= threshold
+        c for c, s in zip(channels, std) if c.rsplit(".", 1)[0] not in roots and np.isfinite(s) and s >= threshold
     )
