@@ -447,7 +447,7 @@ def _parse_or_error(data: bytes) -> None:
     format_bvh(m) if np.isfinite(m.values).all() else None
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
+@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)
 @given(data=_mutated() | st.binary(max_size=200))
 def _fuzz_once(data: bytes) -> None:
     _parse_or_error(data)
