@@ -19,9 +19,14 @@ import pytest
 from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 
+def _shared_data(env: str, folder: str) -> Path:
+    """``$env`` if set, else ``../shared/data/<folder>`` beside the repository."""
+    value = os.environ.get(env)
+    return Path(value) if value else ROOT.parent / "shared" / "data" / folder
+
+
 def _cmu35_dir() -> Path:
-    env = os.environ.get("MOCAPDMP_CMU35")
-    return Path(env) if env else ROOT.parent / "shared" / "data" / "cmu35"
+    return _shared_data("MOCAPDMP_CMU35", "cmu35")
 
 
 @pytest.fixture(scope="session")
@@ -43,15 +48,10 @@ def cmu35() -> Path:
 BANDAI1_FILES = 18
 
 
-def _bandai1_dir() -> Path:
-    env = os.environ.get("MOCAPDMP_BANDAI1")
-    return Path(env) if env else ROOT.parent / "shared" / "data" / "bandai1"
-
-
 @pytest.fixture(scope="session")
 def bandai1() -> Path:
     """The folder of the 18 Bandai-Namco BVH walks and runs (walk_<style>_00N.bvh, run_<style>_001.bvh)."""
-    path = _bandai1_dir()
+    path = _shared_data("MOCAPDMP_BANDAI1", "bandai1")
     found = sorted(path.glob("*.bvh")) if path.is_dir() else []
     if len(found) != BANDAI1_FILES:
         pytest.fail(

@@ -226,3 +226,18 @@ def test_constant_channels_are_the_bone_lengths(bandai1):
     # the unmerged files move joint_Root in two of them
     raw = [read_bvh(p).values for p in sorted(bandai1.glob("*.bvh"))]
     assert "joint_Root.tz" not in constant_channels(raw, sk.channels)
+
+
+def test_missing_frames_are_bridged():
+    t = np.linspace(0, 1, 50)
+    euler = np.stack([160 + 60 * t, 10 * t, -20 * t], axis=1)
+    wrapped = (euler + 180) % 360 - 180
+    wrapped[20:23] = np.nan
+    v = euler_to_rotvec(wrapped, "ZXY")
+    assert np.isnan(v[20:23]).all() and np.isfinite(np.delete(v, [20, 21, 22], axis=0)).all()
+    assert np.linalg.norm(v[23] - v[19]) < 0.2  # the same hemisphere across the gap
+    back = rotvec_to_euler(v, "ZXY", start=wrapped[0])
+    keep = np.isfinite(back).all(axis=1)
+    np.testing.assert_allclose(back[keep], euler[keep], atol=1e-9)
+    one = matrix_to_euler(euler_to_matrix(wrapped[:, :1], "Z"), "Z", start=wrapped[0, :1])
+    np.testing.assert_allclose(one[keep], euler[keep, :1], atol=1e-9)

@@ -197,6 +197,14 @@ def test_length_unit_and_up_axis():
         read_bvh(DATA / "chain.bvh", up_axis="W")
 
 
+def test_byte_order_mark_is_kept(tmp_path):
+    data = b"\xef\xbb\xbf" + (DATA / "chain.bvh").read_bytes()
+    m = parse_bvh(data)
+    assert m.n_frames == 3
+    out = write_bvh(m, tmp_path / "bom.bvh")
+    assert out.read_bytes()[:3] == b"\xef\xbb\xbf" and read_bvh(out).n_frames == 3
+
+
 def test_channel_keywords_in_any_case():
     text = (DATA / "chain.bvh").read_text().replace("Xposition", "XPOSITION").replace("Zrotation", "zrotation")
     assert parse_bvh(text).skeleton.joint("base").channels[0] == "Xposition"
@@ -479,3 +487,16 @@ def test_io_exports():
 
     for name in ("read_bvh", "write_bvh", "parse_bvh", "format_bvh", "parse_bvh_hierarchy", "format_bvh_hierarchy"):
         assert getattr(io, name) is getattr(io.bvh, name)
+
+
+def test_the_docs_example_runs(bandai1, monkeypatch):
+    from ..helpers import ROOT
+
+    doc = (ROOT / "docs" / "bvh.md").read_text()
+    code = doc.split("```python\n", 1)[1].split("```", 1)[0]
+    code = code.replace('"../shared/data/bandai1/', f'"{bandai1}/')
+    monkeypatch.chdir(ROOT)
+    namespace: dict = {}
+    exec(compile(code, "docs/bvh.md", "exec"), namespace)
+    assert namespace["walk"].values.shape == (195, 132) and namespace["walk"].fps == 30.0
+    assert namespace["pose"].positions.shape == (195, 27, 3)

@@ -153,14 +153,17 @@ def matrix_to_euler(R: np.ndarray, order: str, *, start: np.ndarray | None = Non
     if n < 3:
         # one or two axes: the angles are unique up to full turns
         out[:] = principal
-        if start is not None:
+        if start is not None and np.isfinite(principal[0]).all():
             out[0] = [_near(x, r) for x, r in zip(principal[0], start)]
-        return np.unwrap(out, period=360.0, axis=0)
+        return unwrap_angles(out, period=360.0)
     sigma = _lock_sign(order)
     prev = None if start is None else [float(v) for v in start]
     rows = principal.tolist()
     locked = lock.tolist()
     for t, (a, b, c) in enumerate(rows):
+        if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+            out[t] = math.nan  # a missing frame; the next one continues from the last known
+            continue
         if prev is None:
             best = [a, b, c]
         elif locked[t]:
@@ -252,13 +255,15 @@ def continuous_quat(q: np.ndarray, *, reference: np.ndarray | None = None) -> np
         identity), so that motions coded separately agree.
     """
     q = np.array(q, dtype=np.float64, copy=True)
-    if q.shape[0] == 0:
+    ok = np.flatnonzero(np.isfinite(q).all(axis=1))  # a missing frame is bridged over
+    if not ok.size:
         return q
     ref = np.array([1.0, 0.0, 0.0, 0.0]) if reference is None else np.asarray(reference, dtype=np.float64)
-    dots = np.einsum("ti,ti->t", q[1:], q[:-1])
-    flips = np.concatenate([[np.dot(q[0], ref) < 0], dots < 0])
-    sign = np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)
-    return q * sign[:, None]
+    v = q[ok]
+    dots = np.einsum("ti,ti->t", v[1:], v[:-1])
+    flips = np.concatenate([[np.dot(v[0], ref) < 0], dots < 0])
+    q[ok] = v * np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)[:, None]
+    return q
 
 
 def quat_log(q: np.ndarray) -> np.ndarray:

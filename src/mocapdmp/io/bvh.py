@@ -285,7 +285,7 @@ class _HeaderParser:
 
     def parse(self, need_motion: bool) -> _Header:
         tok, line = self.take("HIERARCHY")
-        if tok.upper() != "HIERARCHY":
+        if tok.lstrip("\ufeff").upper() != "HIERARCHY":  # a byte-order mark from Windows tools is fine
             raise self.fail(f"not a BVH file: expected HIERARCHY, got {tok[:40]!r}", line)
         while True:
             try:
@@ -313,7 +313,9 @@ class _HeaderParser:
     def at_end(self, need_motion: bool) -> None:
         if self.stack:
             top = self.stack[-1]
-            raise self.fail(f"unexpected end of file: joint {top.name!r} (line {top.line}) is not closed", self.last_line)
+            raise self.fail(
+                f"unexpected end of file: joint {top.name!r} (line {top.line}) is not closed", self.last_line
+            )
         if not self.roots:
             raise self.fail("no ROOT joint: expected ROOT name { ... }", self.last_line)
         if need_motion:
@@ -340,7 +342,8 @@ class _HeaderParser:
                 raise self.fail(f"{kind}: expected a joint name, got {source!r}", line)
             name = source.replace(".", "_")  # channel names split at their last dot
         if name in self.seen:
-            raise self.fail(f"duplicate joint name {name!r} (first at line {self.seen[name]}): names must be unique", line)
+            first = self.seen[name]
+            raise self.fail(f"duplicate joint name {name!r} (first at line {first}): names must be unique", line)
         self.seen[name] = line
         brace, brace_line = self.take("'{'")
         if brace != "{":
@@ -453,7 +456,9 @@ def _parse_motion_head(lines: list[str], motion_line: int, path: str) -> tuple[i
         while i < len(lines) and not lines[i].strip():
             i += 1
         if i >= len(lines):
-            raise ParseError(f"unexpected end of file: expected {what} after MOTION", path=path, line=max(1, len(lines)))
+            raise ParseError(
+                f"unexpected end of file: expected {what} after MOTION", path=path, line=max(1, len(lines))
+            )
         m = regex.match(lines[i])
         if not m:
             raise ParseError(f"expected {what}, got {lines[i].strip()[:40]!r}", path=path, line=i + 1)
@@ -461,9 +466,13 @@ def _parse_motion_head(lines: list[str], motion_line: int, path: str) -> tuple[i
         i += 1
     (frames_tok, frames_line), (time_tok, time_line) = found
     if not frames_tok.isdigit() or not frames_tok.isascii():
-        raise ParseError(f"Frames: expected a whole number of frames, got {frames_tok[:40]!r}", path=path, line=frames_line)
+        raise ParseError(
+            f"Frames: expected a whole number of frames, got {frames_tok[:40]!r}", path=path, line=frames_line
+        )
     if len(frames_tok) > 12:
-        raise ParseError(f"Frames: {frames_tok[:20]}... is not a plausible number of frames", path=path, line=frames_line)
+        raise ParseError(
+            f"Frames: {frames_tok[:20]}... is not a plausible number of frames", path=path, line=frames_line
+        )
     frame_time = _number(time_tok)
     if frame_time is None:
         raise ParseError(f"Frame Time: expected a number of seconds, got {time_tok[:40]!r}", path=path, line=time_line)
@@ -487,9 +496,8 @@ def _parse_frames(lines: list[str], start: int, n_frames: int, width: int, path:
             line=max(1, len(lines)),
         )
     if len(data) > n_frames:
-        raise ParseError(
-            f"more frame lines than 'Frames: {n_frames}' (a frame {n_frames + 1})", path=path, line=data[n_frames][0] + 1
-        )
+        extra = data[n_frames][0] + 1
+        raise ParseError(f"more frame lines than 'Frames: {n_frames}' (a frame {n_frames + 1})", path=path, line=extra)
     values = np.empty((n_frames, width), dtype=np.float64)
     for row, (i, ln) in enumerate(data):
         tokens = ln.split()
@@ -547,7 +555,7 @@ def format_bvh_hierarchy(skeleton: Skeleton, *, scale: float = 1.0) -> str:
         else:
             lines.append(f"{pad}{'ROOT' if j.parent is None else 'JOINT'} {j.file_name}")
         lines.append(f"{pad}{{")
-        lines.append(f"{pad}\tOFFSET {' '.join(repr(float(v) * scale) if scale != 1.0 else repr(float(v)) for v in j.offset)}")
+        lines.append(f"{pad}\tOFFSET {' '.join(repr(float(v) * scale) for v in j.offset)}")
         if not j.end_site and j.channels:
             lines.append(f"{pad}\tCHANNELS {len(j.channels)} {' '.join(j.channels)}")
         for k in kids.get(j.name, ()):
