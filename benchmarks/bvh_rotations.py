@@ -109,7 +109,7 @@ def main() -> None:
             f"Measured by `benchmarks/bvh_rotations.py` on {today()}; {machine()}.",
             f"The 18 files hold {totals['frames']} frames of {len(angles)} Euler angles (ZXY, 22 joints). "
             f"Plain per-channel Euler angles jump by more than 180 degrees between two frames "
-            f"**{totals['jumps']} times** ({jumping}: angles that sit near +-180 degrees); after unwrapping "
+            f"**{totals['jumps']} times** ({jumping}: angles that cross +-180 degrees); after unwrapping "
             f"each channel over time {totals['flips']} jumps of more than 90 degrees remain ({flips}). "
             f"The rotation-vector coding "
             f"(`mocapdmp.core.rotations.encode_rotations`, each joint relative to its mean rotation over the "

@@ -53,3 +53,15 @@ def test_skeleton_checks_kind_and_up_axis(cmu35_skeleton):
         dataclasses.replace(cmu35_skeleton, kind="c3d")
     with pytest.raises(DataError, match="up axis"):
         dataclasses.replace(cmu35_skeleton, up_axis="W")
+
+
+def test_body_root_of_an_unbranched_chain_is_the_root():
+    from mocapdmp.core.skeleton import Joint
+    from mocapdmp.io.bvh import make_bvh_skeleton
+
+    six = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+    arm = make_bvh_skeleton(
+        (Joint("Shoulder", None, (0.0, 0.0, 0.0), six), Joint("Elbow", "Shoulder", (1.0, 0.0, 0.0), six),
+         Joint("Wrist", "Elbow", (1.0, 0.0, 0.0), six), Joint("Wrist/end", "Wrist", (0.5, 0.0, 0.0), end_site=True))
+    )  # fmt: skip
+    assert body_root(arm) == "Shoulder" and root_chain(arm) == ("Shoulder",)

@@ -452,7 +452,10 @@ def _parse_or_error(data: bytes) -> None:
         assert "\n" not in str(exc)
         return
     forward_kinematics(m)
-    format_bvh(m) if np.isfinite(m.values).all() else None
+    if np.isfinite(m.values).all():  # what it writes reads back: the same skeleton and numbers
+        back = parse_bvh(format_bvh(m), path="fuzz-out.bvh", fps=m.fps)
+        assert back.skeleton.joints == m.skeleton.joints
+        np.testing.assert_allclose(back.values, m.values, rtol=1e-8, atol=0)
 
 
 @settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow], database=None)

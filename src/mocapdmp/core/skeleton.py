@@ -27,12 +27,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING
 
 from .errors import DataError, UnknownNameError
-
-if TYPE_CHECKING:
-    pass
 
 ROTATION_DOFS = frozenset({"rx", "ry", "rz", "RX", "RY", "RZ"})
 
@@ -340,11 +336,12 @@ def body_root(skeleton: Skeleton) -> str:
     and that child has position channels, the child carries the body and
     the joint above it is only a carrier: Bandai's static ``joint_Root``
     above ``Hips`` gives ``Hips``; a ROOT ``Hips`` with its legs and spine
-    below (CMU-BVH, Mixamo, LAFAN1) is itself the body root. The rule looks
-    at the hierarchy only, so every motion on a skeleton has the same body
-    root; :func:`mocapdmp.core.kinematics.merge_root_chain` moves the
-    motion of the carriers into it where a file moves them (2 of the 18
-    Bandai files move ``joint_Root``).
+    below (CMU-BVH, Mixamo, LAFAN1) is itself the body root. A skeleton that
+    is one unbranched chain has its ROOT as body root. The rule looks at the
+    hierarchy only, so every motion on a skeleton has the same body root;
+    :func:`mocapdmp.core.kinematics.merge_root_chain` moves the motion of
+    the carriers into it where a file moves them (2 of the 18 Bandai files
+    move ``joint_Root``).
     """
     if not skeleton.is_bvh:
         return "root"
@@ -352,17 +349,18 @@ def body_root(skeleton: Skeleton) -> str:
     while True:
         kids = skeleton.children.get(name, ())
         if len(kids) != 1 or not skeleton.joint(kids[0]).position_axes:
-            return name
+            break
         name = kids[0]
+    return name if skeleton.children.get(name) else skeleton.root_joint
 
 
 def root_chain(skeleton: Skeleton) -> tuple[str, ...]:
-    """The joints from the top of the hierarchy down to :func:`body_root`, both included."""
+    """The joints from the top of the hierarchy down to :func:`body_root`, both included (ASF: ``root``)."""
+    if not skeleton.is_bvh:
+        return ("root",)
     chain = [body_root(skeleton)]
     while chain[-1] in skeleton.parents:
         chain.append(skeleton.parents[chain[-1]])
-    if not skeleton.is_bvh:
-        return ("root",)
     return tuple(reversed(chain))
 
 
