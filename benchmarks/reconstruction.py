@@ -72,9 +72,9 @@ def protocol(skeleton, steps: int) -> tuple[str, dict]:
             pub,
             "Against the targets (the default method `latent` below GP-LVM's figures, leg 3.0 and body 2.2, and "
             "better than `nearest` and `pca`): " + "; ".join(checks) + ".",
-            "The `latent` method's settings (the prior's weight 10, a periodic residual of 4 harmonics with "
-            "ridge 0.3; a pull towards the `dae` latents, weight 30, only when the missing channels are missing in every frame) were chosen by comparing a handful of values on these same three trials; there was no "
-            "separate validation trial, so its figures are somewhat optimistic. The baselines have no tuned settings "
+            "The `latent` method runs with its defaults, which `benchmarks/tune_latent.py` chose on the validation "
+            "walks 35_31 and 35_32 (its section of this page); none of the three walks above was used to choose any "
+            "setting. The baselines have no tuned settings "
             "(`pca` keeps the components explaining 95% of the training variance).",
         ]
     )
