@@ -13,8 +13,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import signal
-from scipy.interpolate import CubicSpline
 
 from .errors import ConfigError, DataError, SkeletonMismatchError, UnknownNameError
 from .skeleton import Skeleton
@@ -206,6 +204,10 @@ def resample_values(
     -------
     array, shape (n_out, ...)
     """
+    # scipy.signal and scipy.interpolate take a second to import: only commands that resample pay it
+    from scipy import signal
+    from scipy.interpolate import CubicSpline
+
     values = np.asarray(values, dtype=np.float64)
     n_in = values.shape[0]
     if n_out < 1:

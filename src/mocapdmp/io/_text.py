@@ -1,7 +1,14 @@
-"""Reading text files with one clear error for missing, empty or binary input."""
+"""Reading text files with one clear error for missing, empty, binary or UTF-16 input.
+
+The text formats (ASF, AMC) are read as UTF-8 (ASCII in practice) with
+lines ending in ``\\n`` or ``\\r\\n``; a UTF-8 byte-order mark at the start
+is skipped. Control characters other than tab are refused with the line
+they are on, so every reader of a format sees the same lines and tokens.
+"""
 
 from __future__ import annotations
 
+import re
 from os import PathLike
 from pathlib import Path
 
@@ -10,28 +17,110 @@ from ..core.errors import MocapDmpError, ParseError
 ENCODING = "utf-8"
 ERRORS = "surrogateescape"  # any byte survives decode -> encode unchanged
 
+UTF8_BOM = b"\xef\xbb\xbf"
+_BOMS = (
+    (b"\x00\x00\xfe\xff", "UTF-32", "00 00 FE FF"),
+    (b"\xff\xfe\x00\x00", "UTF-32", "FF FE 00 00"),
+    (b"\xfe\xff", "UTF-16", "FE FF"),
+    (b"\xff\xfe", "UTF-16", "FF FE"),
+)
+QUOTE_LIMIT = 80
+"""At most this many characters of an offending token are quoted in a message."""
+
+_CONTROL_NAMES = {0x0B: "vertical tab", 0x0C: "form feed", 0x0D: "carriage return", 0x1B: "escape", 0x7F: "delete"}
+_CONTROL_RE = re.compile(r"[\x00-\x08\x0a-\x1f\x7f]")
+
 
 def read_bytes(path: str | PathLike[str]) -> bytes:
     """The file's bytes; :class:`MocapDmpError` if it cannot be read."""
     p = Path(path)
     try:
         return p.read_bytes()
-    except FileNotFoundError:
-        raise MocapDmpError("no such file", path=p) from None
-    except IsADirectoryError:
-        raise MocapDmpError("is a folder, expected a file", path=p) from None
     except OSError as exc:
-        raise MocapDmpError(f"cannot read: {exc.strerror}", path=p) from None
+        raise open_error(p, exc) from None
+
+
+def open_error(path: Path, exc: OSError) -> MocapDmpError:
+    """One-line error for a file that cannot be opened or read."""
+    if isinstance(exc, FileNotFoundError):
+        return MocapDmpError("no such file", path=path)
+    if isinstance(exc, IsADirectoryError):
+        return MocapDmpError("is a folder, expected a file", path=path)
+    return MocapDmpError(f"cannot read: {exc.strerror or exc}", path=path)
+
+
+def quote(token: str | bytes, limit: int = QUOTE_LIMIT) -> str:
+    """``repr`` of ``token``, cut to ``limit`` characters (a huge token is not echoed whole)."""
+    if isinstance(token, bytes):
+        token = token.decode(ENCODING, ERRORS)
+    if len(token) <= limit:
+        return repr(token)
+    return f"{token[:limit]!r}... ({len(token):,} characters)"
+
+
+def sniff(head: bytes, *, path: str | PathLike[str], kind: str) -> int:
+    """Check the start of a text file; the number of bytes to skip (a UTF-8 byte-order mark).
+
+    Raises
+    ------
+    ParseError
+        For an empty file, UTF-16 or UTF-32 text, or binary data (a NUL byte).
+    """
+    for bom, encoding, shown in _BOMS:
+        if head.startswith(bom):
+            raise ParseError(
+                f"{encoding} text (byte-order mark {shown}), expected {kind} text in UTF-8 or ASCII; "
+                f"save it as UTF-8",
+                path=path,
+                line=1,
+            )
+    skip = len(UTF8_BOM) if head.startswith(UTF8_BOM) else 0
+    if not head[skip:].strip():
+        raise ParseError(f"empty file, expected {kind} text", path=path, line=1)
+    nul = head.find(b"\x00")
+    if nul >= 0:
+        sample = head[:256]
+        if len(sample) >= 4 and (sample[1::2].count(0) > 0.9 * len(sample[1::2]) or sample[0::2].count(0) > 0.9 * len(sample[0::2])):
+            raise ParseError(
+                f"UTF-16 text without a byte-order mark (NUL bytes between the characters), expected {kind} text "
+                "in UTF-8 or ASCII; save it as UTF-8",
+                path=path,
+                line=1,
+            )
+        raise ParseError(
+            f"binary data (a NUL byte), expected {kind} text", path=path, line=head[:nul].count(b"\n") + 1
+        )
+    return skip
+
+
+def check_line(line: str, *, path: str | PathLike[str], number: int, kind: str) -> None:
+    """Refuse a control character (other than tab) in one line of text (its ``\\n`` and final ``\\r`` removed)."""
+    found = _CONTROL_RE.search(line)
+    if found is None:
+        return
+    code = ord(found.group())
+    if code == 0:
+        raise ParseError(f"binary data (a NUL byte), expected {kind} text", path=path, line=number)
+    name = _CONTROL_NAMES.get(code, "control character")
+    what = "a stray carriage return (line ends must be \\n or \\r\\n)" if code == 0x0D else f"a {name} (0x{code:02X})"
+    raise ParseError(f"{what} at column {found.start() + 1}, expected {kind} text", path=path, line=number)
+
+
+def split_lines(text: str) -> list[str]:
+    """Lines of ``text``: split on ``\\n``; a final ``\\r`` of each line removed (``splitlines`` would split more)."""
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return [ln[:-1] if ln.endswith("\r") else ln for ln in lines]
 
 
 def decode_text(data: bytes, *, path: str | PathLike[str], kind: str) -> str:
-    """Text of a file; :class:`ParseError` if it is empty or binary."""
-    if not data.strip():
-        raise ParseError(f"empty file, expected {kind} text", path=path, line=1)
-    if b"\x00" in data[:65536]:
-        line = data[: data.index(b"\x00")].count(b"\n") + 1
-        raise ParseError(f"binary data (a NUL byte), expected {kind} text", path=path, line=line)
-    return data.decode(ENCODING, ERRORS)
+    """Text of a file; :class:`ParseError` if it is empty, binary or UTF-16."""
+    sniff(data[:65536], path=path, kind=kind)
+    if b"\x00" in data:
+        nul = data.index(b"\x00")
+        raise ParseError(f"binary data (a NUL byte), expected {kind} text", path=path, line=data[:nul].count(b"\n") + 1)
+    return data.decode(ENCODING, ERRORS)  # a UTF-8 byte-order mark is kept: parsers skip it, writers keep it
 
 
 def read_text(path: str | PathLike[str], *, kind: str) -> str:
@@ -42,3 +131,8 @@ def read_text(path: str | PathLike[str], *, kind: str) -> str:
 def encode_text(text: str) -> bytes:
     """The inverse of :func:`decode_text`."""
     return text.encode(ENCODING, ERRORS)
+
+
+def split_tokens(line: str) -> list[str]:
+    """Tokens of a line: separated by spaces and tabs only (``str.split`` splits on more)."""
+    return [t for t in line.replace("\t", " ").split(" ") if t]

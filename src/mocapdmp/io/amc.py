@@ -4,19 +4,35 @@ An AMC file lists, for every frame, a frame number line and one line per
 bone with that bone's dof values. It does not record its frame rate, so
 ``fps`` is a required argument here.
 
-Reading is vectorised: the body is split into tokens once and checked
-frame by frame with numpy against the layout of the first frame (same bone
-order, same token count, frame numbers increasing by one). Any file that
-does not fit that layout exactly, or that has an error, goes through the
-strict line-by-line parser, which accepts bones in any order and reports
-the first error with its line number.
+The grammar both readers below share: UTF-8 or ASCII text (a UTF-8
+byte-order mark is skipped), lines ending in ``\\n`` or ``\\r\\n``, tokens
+separated by spaces and tabs; no other control character. A header of
+``#`` comments and ``:KEYWORD`` lines (``:DEGREES``, ``:RADIANS``) comes
+first; then frames, each a line holding only the frame number (ASCII
+digits, increasing by one) and a line per bone with dof: its name and its
+numbers. A number is decimal (``-1.5``, ``2e-3``, ``.5``); ``nan`` marks a
+missing value; infinite values (``inf``, ``1e999``) are refused. Blank
+lines and ``#`` comments may appear between frames.
+
+Reading streams the file: a first pass counts its lines (and hashes it), a
+second parses it in blocks of whole frames with numpy into one
+preallocated array, checking each block against the layout of the first
+frame (same bone order, same token count, frame numbers increasing by one,
+only the bytes numbers are made of). So the memory a read needs stays
+near the array itself. Any file that does not fit that layout exactly, or
+that has an error, goes through the strict line-by-line parser, which
+accepts bones in any order and reports the first error with its line
+number; the two agree on every input (a property test checks it).
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
+import math
+import re
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator
 from os import PathLike
 from pathlib import Path
 
@@ -26,7 +42,7 @@ from .. import __version__
 from ..core.errors import DataError, ParseError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
-from ._text import decode_text, encode_text, read_bytes
+from ._text import UTF8_BOM, check_line, encode_text, open_error, quote, sniff, split_tokens
 from .atomic import atomic_write_bytes
 
 CMU_BONE_ORDER: tuple[str, ...] = (
@@ -36,6 +52,12 @@ CMU_BONE_ORDER: tuple[str, ...] = (
     "rfemur", "rtibia", "rfoot", "rtoes", "lfemur", "ltibia", "lfoot", "ltoes",
 )  # fmt: skip
 """The bone order of the frames in the CMU database's AMC files."""
+
+CHUNK_BYTES = 1 << 20
+"""Bytes read at a time; a block of whole frames is parsed at once."""
+_HEADER_BYTES = 1 << 16
+_NUMBER_RE = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[nN][aA][nN])", re.ASCII)
+_MAX_FRAME = 2**52  # frame numbers the fast path handles exactly as float64
 
 
 def read_amc(
@@ -72,9 +94,12 @@ def read_amc(
         With the file and the line of the first problem.
     """
     p = Path(path)
-    data = read_bytes(p)
-    motion = parse_amc(data, skeleton, fps=fps, path=str(p), name=name or p.stem, label=label)
-    return motion.replace(source=str(p), source_sha256=hashlib.sha256(data).hexdigest())
+    source = _FileSource(p)
+    values = _parse(source, skeleton, path=str(p))
+    return Motion(
+        values=values, channels=skeleton.channels, fps=fps, skeleton=skeleton, name=name or p.stem,
+        label=label, source=str(p), source_sha256=source.sha256,
+    )  # fmt: skip
 
 
 def parse_amc(
@@ -93,29 +118,92 @@ def parse_amc(
     path is tested and benchmarked against).
     """
     raw = data if isinstance(data, bytes) else encode_text(data)
-    head_text = decode_text(raw[:_HEADER_BYTES], path=path, kind="AMC")
-    if b"\x00" in raw:
-        decode_text(raw, path=path, kind="AMC")  # raises with the line of the NUL byte
-    layout = _Layout(skeleton)
-    values = None
-    unit = "deg"
-    if not strict_lines:
-        found = _header_offset(head_text)
-        if found is not None:
-            offset, unit = found
-            values = _parse_fast(raw, offset, layout)
-    if values is None:
-        lines = decode_text(raw, path=path, kind="AMC").splitlines()
-        body_line, unit = _parse_header(lines, path)
-        values = _parse_lines(lines, body_line, layout, path)
-    if unit == "rad" and skeleton.units.angle == "deg":
-        values[:, layout.rotation] = np.degrees(values[:, layout.rotation])
-    elif unit == "deg" and skeleton.units.angle == "rad":
-        values[:, layout.rotation] = np.radians(values[:, layout.rotation])
+    values = _parse(_BytesSource(raw), skeleton, path=path, strict_lines=strict_lines)
     return Motion(values=values, channels=skeleton.channels, fps=fps, skeleton=skeleton, name=name, label=label)
 
 
-_HEADER_BYTES = 1 << 16
+# --- sources: bytes in memory or a file, read in chunks ------------------------
+
+
+class _BytesSource:
+    def __init__(self, data: bytes) -> None:
+        self.data = data
+
+    def chunks(self) -> Iterator[bytes]:
+        view = memoryview(self.data)
+        for i in range(0, len(view), CHUNK_BYTES):
+            yield bytes(view[i : i + CHUNK_BYTES])
+
+    def lines(self) -> Iterator[str]:
+        return iter(io.TextIOWrapper(io.BytesIO(self.data), encoding="utf-8", errors="surrogateescape", newline="\n"))
+
+
+class _FileSource:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.sha256: str | None = None
+
+    def _open(self) -> io.BufferedReader:
+        try:
+            return open(self.path, "rb")  # noqa: SIM115
+        except OSError as exc:
+            raise open_error(self.path, exc) from None
+
+    def chunks(self) -> Iterator[bytes]:
+        digest = hashlib.sha256()
+        with self._open() as fh:
+            while True:
+                try:
+                    chunk = fh.read(CHUNK_BYTES)
+                except OSError as exc:
+                    raise open_error(self.path, exc) from None
+                if not chunk:
+                    break
+                digest.update(chunk)
+                yield chunk
+        self.sha256 = digest.hexdigest()
+
+    def lines(self) -> Iterator[str]:
+        with self._open() as fh, io.TextIOWrapper(fh, encoding="utf-8", errors="surrogateescape", newline="\n") as text:
+            try:
+                yield from text
+            except OSError as exc:
+                raise open_error(self.path, exc) from None
+
+
+_Source = _BytesSource | _FileSource
+
+
+def _parse(source: _Source, skeleton: Skeleton, *, path: str, strict_lines: bool = False) -> np.ndarray:
+    """The values of an AMC source, converted to the skeleton's angle unit."""
+    layout = _Layout(skeleton)
+    head, n_newlines = _scan(source)
+    skip = sniff(head, path=path, kind="AMC")
+    values, unit = None, "deg"
+    if not strict_lines:
+        found = _header_offset(head, skip)
+        if found is not None:
+            offset, unit = found
+            values = _parse_fast(source, offset, n_newlines - head[:offset].count(b"\n"), layout)
+    if values is None:
+        values, unit = _parse_lines(source.lines(), layout, path)
+    rot = layout.rotation
+    if unit == "rad" and skeleton.units.angle == "deg":
+        values[:, rot] = np.degrees(values[:, rot])
+    elif unit == "deg" and skeleton.units.angle == "rad":
+        values[:, rot] = np.radians(values[:, rot])
+    return values
+
+
+def _scan(source: _Source) -> tuple[bytes, int]:
+    """The first bytes and the number of newlines (a first pass, which also hashes a file)."""
+    head = b""
+    count = 0
+    for chunk in source.chunks():
+        if len(head) < _HEADER_BYTES:
+            head += chunk[: _HEADER_BYTES - len(head)]
+        count += chunk.count(b"\n")
+    return head, count
 
 
 class _Layout:
@@ -130,160 +218,281 @@ class _Layout:
             self.columns[bone] = np.arange(col, col + n)
             col += n
         self.n_channels = col
+        self.spans = {b: (int(c[0]), int(c[-1]) + 1) if len(c) else (0, 0) for b, c in self.columns.items()}
         self.required = [b for b, c in self.columns.items() if len(c)]
         self.rotation = np.array(skeleton.rotation_mask, dtype=bool)
 
 
-def _parse_header(lines: list[str], path: str) -> tuple[int, str]:
+def _is_frame_number(token: str) -> bool:
+    return token.isascii() and token.isdigit()
+
+
+def _header_key(line: str) -> str:
+    return line[1:].split(" ", 1)[0].strip("\t").upper() if len(line) > 1 else ""
+
+
+def _unit_of(key: str, unit: str) -> str:
+    return {"RADIANS": "rad", "DEGREES": "deg"}.get(key, unit)
+
+
+def _header_offset(head: bytes, skip: int) -> tuple[int, str] | None:
+    """Byte offset of the first frame-number line and the angle unit, if the header is plain."""
     unit = "deg"
-    for i, raw in enumerate(lines):
-        line = raw.strip()
-        if not line or line.startswith("#"):
-            continue
-        if line.startswith(":"):
-            key = line[1:].split()[0].upper() if len(line) > 1 else ""
-            if key == "RADIANS":
-                unit = "rad"
-            elif key == "DEGREES":
-                unit = "deg"
-            continue
-        if _is_frame_number(line):
-            return i, unit
-        raise ParseError(f"expected a frame number after the header, got {line[:40]!r}", path=path, line=i + 1)
-    raise ParseError("no frames: expected a frame number after the header", path=path, line=len(lines))
+    pos = skip
+    while True:
+        end = head.find(b"\n", pos)
+        if end < 0:
+            return None
+        raw = head[pos:end]
+        raw = raw[:-1] if raw.endswith(b"\r") else raw
+        if _CONTROL[np.frombuffer(raw, dtype=np.uint8)].any():
+            return None  # the strict parser names the line
+        line = raw.strip(b" \t")
+        if line and not line.startswith(b"#"):
+            text = line.decode("utf-8", "surrogateescape")
+            if text.startswith(":"):
+                unit = _unit_of(_header_key(text), unit)
+            elif _is_frame_number(text) and raw[:1].isdigit():
+                return pos, unit
+            else:
+                return None
+        pos = end + 1
 
 
-def _is_frame_number(line: str) -> bool:
-    return line.isdigit()
+# --- the fast path ----------------------------------------------------------------
+
+_CONTROL = np.zeros(256, dtype=bool)  # in a line, once its final \r is removed
+_CONTROL[:32] = True
+_CONTROL[9] = False
+_CONTROL[127] = True
 
 
-def _header_offset(head_text: str) -> tuple[int, str] | None:
-    """Byte offset of the first frame-number line and the angle unit, from the file's start."""
-    lines = head_text.split("\n")
-    try:
-        body_line, unit = _parse_header([ln.rstrip("\r") for ln in lines[:-1]], "<header>")
-    except ParseError:
-        return None
-    offset = sum(len(encode_text(ln)) + 1 for ln in lines[:body_line])
-    return offset, unit
+class _Frames:
+    """The first frame's layout, which every block of frames must repeat."""
+
+    def __init__(self, order: list[str], layout: _Layout) -> None:
+        self.order = order
+        self.widths = np.array([1] + [1 + len(layout.columns[b]) for b in order])  # tokens per line
+        self.lines = 1 + len(order)
+        self.per_frame = 1 + sum(len(layout.columns[b]) for b in order)  # numbers: frame number + values
+        self.target = np.concatenate([layout.columns[b] for b in order])
+        # every byte of the bone names at the start of their lines, and the blank after each name
+        line, offset, expected = [], [], []
+        for j, bone in enumerate(order, start=1):
+            name = bone.encode("ascii")
+            line += [j] * (len(name) + 1)
+            offset += list(range(len(name) + 1))
+            expected += [*name, 32]
+        self.name_line = np.array(line)
+        self.name_offset = np.array(offset)
+        self.name_byte = np.array(expected, dtype=np.uint8)
+        self.in_name = self.name_byte != 32
 
 
-def _parse_fast(raw: bytes, offset: int, layout: _Layout) -> np.ndarray | None:
-    """The vectorised parser; ``None`` where the file is not of the regular layout.
-
-    It checks everything the strict parser checks, with numpy over the bytes:
-    every frame has the first frame's lines, each line starts with the same
-    bone name and holds the same number of tokens, every value parses, and
-    frame numbers increase by one. Anything else (comments or blank lines
-    between frames, bones in another order, any error) returns ``None``.
-    """
-    # layout of the first frame, from the decoded header region
-    first = raw[offset : offset + _HEADER_BYTES].decode("utf-8", "surrogateescape").split("\n")
+def _first_frame(text: str, layout: _Layout) -> _Frames | None:
+    """The bone order of the first frame, if it is plain (no indentation, comments or blank lines)."""
+    lines = text.split("\n")
     order: list[str] = []
-    for line in first[1:-1]:
-        tokens = line.split()
+    for line in lines[1:-1]:
+        line = line[:-1] if line.endswith("\r") else line
+        tokens = split_tokens(line)
         if not tokens or _is_frame_number(tokens[0]):
             break
-        if tokens[0] not in layout.columns or tokens[0] in order or line[0].isspace():
+        bone = tokens[0]
+        if bone not in layout.columns or bone in order or line[0] in " \t" or not bone.isascii():
             return None
-        if len(tokens) - 1 != len(layout.columns[tokens[0]]):
+        if len(tokens) - 1 != len(layout.columns[bone]):
             return None
-        order.append(tokens[0])
+        order.append(bone)
     else:
         return None  # a single frame, or a first frame longer than the header region
     if sorted(order) != sorted(layout.required):
         return None
-    widths = [1 + len(layout.columns[b]) for b in order]
-    lines_per_frame = 1 + len(order)
-    per_frame = 1 + sum(widths) - len(order)  # numbers per frame: frame number + values
+    return _Frames(order, layout)
 
-    buf = np.frombuffer(raw, dtype=np.uint8, offset=offset)
-    end = buf.size
-    while end and buf[end - 1] <= 32:  # trailing whitespace
-        end -= 1
-    buf = buf[:end]
-    if not end or ((buf == ord("#")) | (buf == ord(":"))).any():
-        return None
-    newlines = np.flatnonzero(buf == ord("\n"))
-    n_lines = newlines.size + 1
-    if n_lines % lines_per_frame:
-        return None
-    n_frames = n_lines // lines_per_frame
-    starts = np.concatenate(([0], newlines + 1))
 
-    # tokens per line: a token starts where a non-blank byte follows a blank one
+def _parse_fast(source: _Source, offset: int, body_newlines: int, layout: _Layout) -> np.ndarray | None:
+    """The vectorised parser; ``None`` where the file is not of the regular layout.
+
+    It checks everything the strict parser checks, with numpy over the
+    bytes: every frame has the first frame's lines, each line starts with
+    the same bone name and holds the same number of tokens, every value is
+    a finite number or NaN, and frame numbers are plain digits increasing
+    by one. Anything else (comments or blank lines between frames, bones
+    in another order, indentation, any error) returns ``None``.
+    """
+    chunks = source.chunks()
+    data = b""
+    for chunk in chunks:  # up to the end of the header region
+        data += chunk
+        if len(data) >= offset + _HEADER_BYTES:
+            break
+    data = data[offset:]
+    frames = _first_frame(data[:_HEADER_BYTES].decode("utf-8", "surrogateescape"), layout)
+    if frames is None:
+        return None
+    capacity = (body_newlines + frames.lines) // frames.lines
+    values = np.empty((capacity, layout.n_channels), dtype=np.float64)
+    done, next_number = 0, -1
+
+    def take(block: bytes, newlines: np.ndarray) -> bool:
+        nonlocal done, next_number
+        n = newlines.size // frames.lines
+        if done + n > capacity:
+            return False
+        parsed = _parse_block(block, newlines, n, frames)
+        if parsed is None:
+            return False
+        numbers, grid = parsed
+        if next_number >= 0 and numbers[0] != next_number:
+            return False
+        next_number = int(numbers[-1]) + 1
+        values[done : done + n, frames.target] = grid
+        done += n
+        return True
+
+    def blocks() -> Iterator[bytes]:
+        yield data
+        yield from chunks
+
+    carry = b""
+    for chunk in blocks():
+        carry += chunk
+        newlines = np.flatnonzero(np.frombuffer(carry, dtype=np.uint8) == 10)
+        n_frames = newlines.size // frames.lines
+        if n_frames == 0:
+            continue
+        cut = int(newlines[n_frames * frames.lines - 1]) + 1
+        if not take(carry[:cut], newlines[: n_frames * frames.lines]):
+            return None
+        carry = carry[cut:]
+    tail = carry.rstrip(b" \t\r\n")
+    if tail:
+        tail += b"\n"
+        newlines = np.flatnonzero(np.frombuffer(tail, dtype=np.uint8) == 10)
+        if newlines.size != frames.lines or not take(tail, newlines):
+            return None
+    if done == 0:
+        return None
+    return values[:done] if done < capacity else values
+
+
+def _parse_block(
+    block: bytes, newlines: np.ndarray, n_frames: int, frames: _Frames
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Frame numbers (n_frames,) and values (n_frames, per_frame - 1) of whole frames, or ``None``.
+
+    ``block`` ends with the ``\n`` of its last line; ``newlines`` are the positions of every ``\n``.
+    """
+    buf = np.frombuffer(block, dtype=np.uint8)
+    cr = np.flatnonzero(buf == 13)
+    if cr.size and not (buf[cr + 1] == 10).all():
+        return None  # a carriage return inside a line
+    starts = np.concatenate(([0], newlines[:-1] + 1))
+    # tokens per line: a token starts where a byte above the blanks follows one of them; other
+    # control characters count as blanks here, and np.fromstring refuses them below
     blank = buf <= 32
     token_start = np.flatnonzero(~blank[1:] & blank[:-1]) + 1
     if not blank[0]:
         token_start = np.concatenate(([0], token_start))
-    before_line = np.searchsorted(token_start, np.concatenate((starts, [end])))
-    counts = np.diff(before_line).reshape(n_frames, lines_per_frame)
-    if not (counts == np.array([1, *widths])).all():
+    before_line = np.searchsorted(token_start, np.concatenate((starts, [buf.size])))
+    counts = np.diff(before_line).reshape(n_frames, frames.lines)
+    if not (counts == frames.widths).all():
         return None
-
-    # bone names at the start of their lines: check, then blank them out
+    line_starts = starts.reshape(n_frames, frames.lines)
+    # bone names at the start of their lines, each followed by a blank: check, then blank them out
+    where = line_starts[:, frames.name_line] + frames.name_offset
+    if not (np.maximum(buf[where], 32) == frames.name_byte).all():
+        return None
     work = buf.copy()
-    line_starts = starts.reshape(n_frames, lines_per_frame)
-    for j, bone in enumerate(order, start=1):
-        name = np.frombuffer(bone.encode("ascii") + b" ", dtype=np.uint8)
-        where = line_starts[:, j][:, None] + np.arange(name.size)
-        got = work[where]
-        if not ((got[:, :-1] == name[:-1]).all() and (got[:, -1] <= 32).all()):
-            return None
-        work[where[:, :-1]] = ord(" ")
-    if not (work[line_starts[:, 0]] - ord("0") < 10).all():
-        return None  # frame-number lines must start with a digit
+    work[where[:, frames.in_name]] = 32
+    # bytes np.fromstring reads in a number but the grammar refuses: inf, nan(...), vertical tab, form feed
+    if ((work | 0x20) == ord("i")).any() or (work == ord("(")).any() or ((work - 11) < 2).any():
+        return None
+    # frame-number lines hold ASCII digits only (no sign, point or exponent)
+    first = line_starts[:, 0]
+    ends = newlines.reshape(n_frames, frames.lines)[:, 0]
+    ends = ends - (buf[ends - 1] == 13)
+    lengths = ends - first
+    longest = int(lengths.max())
+    if lengths.min() < 1 or longest > 15:
+        return None
+    digits = buf[np.minimum(first[:, None] + np.arange(longest), buf.size - 1)]
+    if not ((digits - 48 < 10) | (np.arange(longest) >= lengths[:, None])).all():
+        return None
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         try:
             flat = np.fromstring(work.tobytes(), dtype=np.float64, sep=" ")
         except (ValueError, DeprecationWarning):
-            return None
-    if flat.size != n_frames * per_frame:
+            return None  # a token that is no number, or a control character
+    if flat.size != n_frames * frames.per_frame:
         return None
-    grid = flat.reshape(n_frames, per_frame)
+    grid = flat.reshape(n_frames, frames.per_frame)
     numbers = grid[:, 0]
-    if not (np.isfinite(numbers).all() and (numbers == np.round(numbers)).all()):
+    if numbers[-1] >= _MAX_FRAME or (n_frames > 1 and not (np.diff(numbers) == 1).all()):
         return None
-    if n_frames > 1 and not (np.diff(numbers) == 1).all():
-        return None
-    target = np.concatenate([layout.columns[b] for b in order])
-    values = np.empty((n_frames, layout.n_channels), dtype=np.float64)
-    values[:, target] = grid[:, 1:]
-    return values
+    body = grid[:, 1:]
+    if np.isinf(body).any():
+        return None  # the strict parser names the line
+    return numbers, body
 
 
-def _parse_lines(lines: Sequence[str], body_line: int, layout: _Layout, path: str) -> np.ndarray:
-    """The strict line-by-line parser; bones in any order; errors name the line."""
+# --- the strict path ----------------------------------------------------------------
+
+
+def _parse_lines(lines: Iterable[str], layout: _Layout, path: str) -> tuple[np.ndarray, str]:
+    """The strict line-by-line parser; bones in any order; errors name the line.
+
+    ``lines`` are the file's lines split on ``\n`` only (each may keep its ``\n``).
+    """
     rows: list[np.ndarray] = []
-    row: np.ndarray | None = None
+    row: list[float] | None = None
+    empty = [math.nan] * layout.n_channels
     seen: set[str] = set()
     frame_number = -1
     frame_line = 0
-    valid_bones = layout.columns
+    spans = layout.spans
+    unit = "deg"
+    number = 0
 
-    def finish(at_line: int) -> None:
+    def finish(at_line: int, at_end: bool) -> None:
         missing = [b for b in layout.required if b not in seen]
         if missing:
+            shown = ", ".join(missing[:6]) + (f" and {len(missing) - 6} more" if len(missing) > 6 else "")
             raise ParseError(
                 f"frame {frame_number} (line {frame_line}) lacks bone"
-                f"{'s' if len(missing) > 1 else ''} {', '.join(missing)}: expected every bone with dof once per frame"
-                + (" (truncated file?)" if at_line >= len(lines) else ""),
+                f"{'s' if len(missing) > 1 else ''} {shown}: expected every bone with dof once per frame"
+                + (" (truncated file?)" if at_end else ""),
                 path=path,
                 line=at_line,
             )
 
-    for i in range(body_line, len(lines)):
-        number = i + 1
-        line = lines[i].strip()
-        if not line or line.startswith("#"):
+    for number, text in enumerate(lines, start=1):
+        if text.endswith("\n"):
+            text = text[:-1]
+        if text.endswith("\r"):
+            text = text[:-1]
+        if number == 1 and text.startswith("\ufeff"):
+            text = text[1:]
+        if not text.isprintable():  # a tab, or a control character (refused)
+            check_line(text, path=path, number=number, kind="AMC")
+        line = text.strip(" \t")
+        if not line or line[0] == "#":
             continue
-        tokens = line.split()
+        # str.split() splits on more than spaces and tabs, but not in ASCII text without control characters
+        tokens = line.split() if line.isascii() else split_tokens(line)
         head = tokens[0]
-        if _is_frame_number(head) and len(tokens) == 1:
+        is_frame = len(tokens) == 1 and head.isdigit() and head.isascii()
+        if row is None and not is_frame:  # the header
+            if line[0] == ":":
+                unit = _unit_of(_header_key(line), unit)
+                continue
+            raise ParseError(f"expected a frame number after the header, got {quote(line, 40)}", path=path, line=number)
+        if is_frame:
             if row is not None:
-                finish(number)
-                rows.append(row)
+                finish(number, False)
+                rows.append(np.array(row))
             value = int(head)
             if frame_number >= 0 and value != frame_number + 1:
                 raise ParseError(
@@ -292,52 +501,64 @@ def _parse_lines(lines: Sequence[str], body_line: int, layout: _Layout, path: st
                     line=number,
                 )
             frame_number, frame_line = value, number
-            row = np.full(layout.n_channels, np.nan)
+            row = empty.copy()
             seen = set()
             continue
-        if row is None:
-            raise ParseError(f"expected a frame number, got {line[:40]!r}", path=path, line=number)
-        if head not in valid_bones:
+        assert row is not None
+        span = spans.get(head)
+        if span is None:
             if _looks_numeric(head):
-                raise ParseError(f"expected a bone name or frame number, got {head!r}", path=path, line=number)
+                raise ParseError(f"expected a bone name or frame number, got {quote(head)}", path=path, line=number)
             raise SkeletonMismatchError(
-                f"bone {head!r} is not in the skeleton {layout.skeleton.name!r}: the AMC does not match the ASF",
+                f"bone {quote(head)} is not in the skeleton {layout.skeleton.name!r}: the AMC does not match the ASF",
                 path=path,
                 line=number,
             )
         if head in seen:
             raise ParseError(f"bone {head!r} appears twice in frame {frame_number}", path=path, line=number)
-        cols = valid_bones[head]
-        if len(tokens) - 1 != len(cols):
+        start, stop = span
+        if len(tokens) - 1 != stop - start:
             dof = " ".join(layout.skeleton.dof_of(head))
             raise SkeletonMismatchError(
-                f"bone {head!r} has {len(tokens) - 1} values, expected {len(cols)} ({dof or 'no dof'})",
+                f"bone {head!r} has {len(tokens) - 1} values, expected {stop - start} ({dof or 'no dof'})",
                 path=path,
                 line=number,
             )
-        for k, token in enumerate(tokens[1:]):
+        if stop > start:
+            # float() takes the grammar's numbers, and more: inf, infinity, 1_000 and non-ASCII digits
             try:
-                row[cols[k]] = float(token)
+                found = [float(t) for t in tokens[1:]]
             except ValueError:
-                raise ParseError(
-                    f"expected a number for {head}.{layout.skeleton.dof_of(head)[k]}, got {token!r}",
-                    path=path,
-                    line=number,
-                ) from None
+                found = None
+            if found is None or "_" in line or not line.isascii() or any(map(math.isinf, found)):
+                _numbers(tokens, layout.skeleton, path, number)  # raises, naming the token
+            row[start:stop] = found
         seen.add(head)
     if row is None:
-        raise ParseError("no frames", path=path, line=len(lines))
-    finish(len(lines))
-    rows.append(row)
-    return np.vstack(rows)
+        raise ParseError("no frames: expected a frame number after the header", path=path, line=max(number, 1))
+    finish(number, True)
+    rows.append(np.array(row))
+    return np.vstack(rows), unit
+
+
+def _numbers(tokens: list[str], skeleton: Skeleton, path: str, line: int) -> None:
+    """Raise for the first value of a bone line that is not a finite number or ``nan``."""
+    head = tokens[0]
+    for dof, token in zip(skeleton.dof_of(head), tokens[1:]):
+        what = f"{head}.{dof}"
+        if not _NUMBER_RE.fullmatch(token):
+            raise ParseError(f"expected a number for {what}, got {quote(token)}", path=path, line=line)
+        if math.isinf(float(token)):
+            raise ParseError(
+                f"expected a finite number for {what}, got {quote(token)} (nan marks a missing value)",
+                path=path,
+                line=line,
+            )
+    raise AssertionError(f"line {line}: refused, but every value is valid")  # pragma: no cover
 
 
 def _looks_numeric(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
+    return _NUMBER_RE.fullmatch(token) is not None or token.lower() in ("inf", "+inf", "-inf", "infinity")
 
 
 def bone_write_order(skeleton: Skeleton) -> tuple[str, ...]:
