@@ -136,3 +136,25 @@ def encode_text(text: str) -> bytes:
 def split_tokens(line: str) -> list[str]:
     """Tokens of a line: separated by spaces and tabs only (``str.split`` splits on more)."""
     return [t for t in line.replace("\t", " ").split(" ") if t]
+
+
+NUMBER_RE = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[nN][aA][nN])", re.ASCII)
+"""A number in the text formats: decimal (``-1.5``, ``2e-3``, ``.5``) or ``nan``; no ``inf``, ``1_000`` or non-ASCII digits."""
+INTEGER_RE = re.compile(r"[+-]?\d+", re.ASCII)
+_INFINITY_RE = re.compile(r"[+-]?inf(?:inity)?", re.ASCII | re.IGNORECASE)
+
+
+def parse_number(
+    token: str, what: str, *, path: str | PathLike[str], line: int, nan: bool = False, infinite: bool = False
+) -> float:
+    """A finite number; NaN only with ``nan``, ``inf`` / ``-inf`` only with ``infinite`` (ASF limits)."""
+    if infinite and _INFINITY_RE.fullmatch(token):
+        return float(token)
+    if not NUMBER_RE.fullmatch(token):
+        raise ParseError(f"{what}: expected a number, got {quote(token)}", path=path, line=line)
+    value = float(token)
+    if value != value and not nan:
+        raise ParseError(f"{what}: expected a number, got {quote(token)} (NaN is not allowed here)", path=path, line=line)
+    if value in (float("inf"), float("-inf")):
+        raise ParseError(f"{what}: expected a finite number, got {quote(token)} (out of range)", path=path, line=line)
+    return value

@@ -30,7 +30,6 @@ from __future__ import annotations
 import hashlib
 import io
 import math
-import re
 import warnings
 from collections.abc import Iterable, Iterator
 from os import PathLike
@@ -42,7 +41,7 @@ from .. import __version__
 from ..core.errors import DataError, ParseError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
-from ._text import UTF8_BOM, check_line, encode_text, open_error, quote, sniff, split_tokens
+from ._text import NUMBER_RE, check_line, encode_text, open_error, quote, sniff, split_tokens
 from .atomic import atomic_write_bytes
 
 CMU_BONE_ORDER: tuple[str, ...] = (
@@ -56,7 +55,6 @@ CMU_BONE_ORDER: tuple[str, ...] = (
 CHUNK_BYTES = 1 << 20
 """Bytes read at a time; a block of whole frames is parsed at once."""
 _HEADER_BYTES = 1 << 16
-_NUMBER_RE = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[nN][aA][nN])", re.ASCII)
 _MAX_FRAME = 2**52  # frame numbers the fast path handles exactly as float64
 
 
@@ -188,10 +186,17 @@ def _parse(source: _Source, skeleton: Skeleton, *, path: str, strict_lines: bool
     if values is None:
         values, unit = _parse_lines(source.lines(), layout, path)
     rot = layout.rotation
-    if unit == "rad" and skeleton.units.angle == "deg":
-        values[:, rot] = np.degrees(values[:, rot])
-    elif unit == "deg" and skeleton.units.angle == "rad":
-        values[:, rot] = np.radians(values[:, rot])
+    if unit != skeleton.units.angle:
+        with np.errstate(over="ignore"):
+            values[:, rot] = np.degrees(values[:, rot]) if unit == "rad" else np.radians(values[:, rot])
+        huge = np.argwhere(np.isinf(values))
+        if huge.size:
+            frame, column = huge[0]
+            raise ParseError(
+                f"frame {frame + 1} of the file, channel {skeleton.channels[column]}: the value in radians is too "
+                "large to convert to degrees",
+                path=path,
+            )
     return values
 
 
@@ -546,7 +551,7 @@ def _numbers(tokens: list[str], skeleton: Skeleton, path: str, line: int) -> Non
     head = tokens[0]
     for dof, token in zip(skeleton.dof_of(head), tokens[1:]):
         what = f"{head}.{dof}"
-        if not _NUMBER_RE.fullmatch(token):
+        if not NUMBER_RE.fullmatch(token):
             raise ParseError(f"expected a number for {what}, got {quote(token)}", path=path, line=line)
         if math.isinf(float(token)):
             raise ParseError(
@@ -558,7 +563,7 @@ def _numbers(tokens: list[str], skeleton: Skeleton, path: str, line: int) -> Non
 
 
 def _looks_numeric(token: str) -> bool:
-    return _NUMBER_RE.fullmatch(token) is not None or token.lower() in ("inf", "+inf", "-inf", "infinity")
+    return NUMBER_RE.fullmatch(token) is not None or token.lower() in ("inf", "+inf", "-inf", "infinity")
 
 
 def bone_write_order(skeleton: Skeleton) -> tuple[str, ...]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..core.errors import ParseError
 from ..core.skeleton import Bone, Root, Skeleton, Units
-from ._text import encode_text, read_text
+from ._text import INTEGER_RE, check_line, encode_text, parse_number, quote, read_text, split_lines, split_tokens
 
 _LIMIT_RE = re.compile(r"\(\s*([^\s()]+)\s+([^\s()]+)\s*\)")
 _VALID_DOF = {"rx", "ry", "rz", "tx", "ty", "tz", "l"}
@@ -34,13 +34,21 @@ def read_asf(path: str | PathLike[str]) -> Skeleton:
 
 
 def parse_asf(text: str, *, path: str = "<string>") -> Skeleton:
-    """Parse ASF text (see :func:`read_asf`)."""
-    lines = text.splitlines()
+    """Parse ASF text (see :func:`read_asf`).
+
+    The text follows the grammar of :mod:`mocapdmp.io._text` (lines ending in
+    ``\n`` or ``\r\n``, tokens separated by spaces and tabs, no control
+    characters); numbers are finite decimals (limits may be ``inf``); the
+    hierarchy must be a tree under ``root``: no cycles, no bone its own
+    parent, none listed twice.
+    """
+    lines = split_lines(text[1:] if text.startswith("\ufeff") else text)
     sections: dict[str, list[tuple[int, str]]] = {}
     heads: dict[str, tuple[int, str]] = {}
     current: str | None = None
     for number, raw in enumerate(lines, start=1):
-        line = raw.strip()
+        check_line(raw, path=path, number=number, kind="ASF")
+        line = " ".join(split_tokens(raw))
         if not line or line.startswith("#"):
             continue
         if line.startswith(":"):
@@ -51,7 +59,7 @@ def parse_asf(text: str, *, path: str = "<string>") -> Skeleton:
             sections.setdefault(key, [])
             continue
         if current is None:
-            raise ParseError(f"expected a ':keyword' line, got {line[:40]!r}", path=path, line=number)
+            raise ParseError(f"expected a ':keyword' line, got {quote(line, 40)}", path=path, line=number)
         sections[current].append((number, line))
 
     for required in ("root", "bonedata", "hierarchy"):
@@ -75,22 +83,17 @@ def parse_asf(text: str, *, path: str = "<string>") -> Skeleton:
     )
 
 
-def _floats(tokens: Sequence[str], n: int, what: str, path: str, line: int) -> tuple[float, ...]:
+def _floats(tokens: Sequence[str], n: int, what: str, path: str, line: int, *, infinite: bool = False) -> tuple[float, ...]:
+    """``n`` finite numbers (``inf`` too with ``infinite``)."""
     if len(tokens) < n:
         raise ParseError(f"{what}: expected {n} numbers, got {len(tokens)}", path=path, line=line)
-    try:
-        return tuple(float(t) for t in tokens[:n])
-    except ValueError:
-        bad = next(t for t in tokens[:n] if not _is_float(t))
-        raise ParseError(f"{what}: expected a number, got {bad!r}", path=path, line=line) from None
+    return tuple(parse_number(t, what, path=path, line=line, infinite=infinite) for t in tokens[:n])
 
 
-def _is_float(token: str) -> bool:
-    try:
-        float(token)
-    except ValueError:
-        return False
-    return True
+def _positive(value: float, what: str, path: str, line: int, *, zero: bool = False) -> float:
+    if value < 0 or (value == 0 and not zero):
+        raise ParseError(f"{what}: expected a {'non-negative' if zero else 'positive'} number, got {value:g}", path=path, line=line)
+    return value
 
 
 def _parse_units(items: list[tuple[int, str]], path: str) -> Units:
@@ -98,9 +101,9 @@ def _parse_units(items: list[tuple[int, str]], path: str) -> Units:
     for number, line in items:
         key, *rest = line.split()
         if key == "mass":
-            mass = _floats(rest, 1, "mass", path, number)[0]
+            mass = _positive(_floats(rest, 1, "mass", path, number)[0], "mass", path, number)
         elif key == "length":
-            length = _floats(rest, 1, "length", path, number)[0]
+            length = _positive(_floats(rest, 1, "length", path, number)[0], "length unit", path, number)
         elif key == "angle":
             if not rest or rest[0].lower() not in ("deg", "rad"):
                 raise ParseError("angle unit: expected 'deg' or 'rad'", path=path, line=number)
@@ -118,7 +121,7 @@ def _parse_root(items: list[tuple[int, str]], path: str) -> Root:
             order = tuple(t.upper() for t in rest)
             bad = [t for t in order if t not in _VALID_ROOT_ORDER]
             if bad or len(set(order)) != len(order):
-                raise ParseError(f"root order: expected distinct TX TY TZ RX RY RZ, got {' '.join(rest)!r}", path=path, line=number)
+                raise ParseError(f"root order: expected distinct TX TY TZ RX RY RZ, got {quote(' '.join(rest))}", path=path, line=number)
         elif key == "axis":
             axis = _axis_order(rest[0] if rest else "", path, number)
         elif key == "position":
@@ -131,7 +134,7 @@ def _parse_root(items: list[tuple[int, str]], path: str) -> Root:
 def _axis_order(token: str, path: str, line: int) -> str:
     order = token.upper()
     if sorted(order) != ["X", "Y", "Z"]:
-        raise ParseError(f"axis order: expected a permutation of XYZ, got {token!r}", path=path, line=line)
+        raise ParseError(f"axis order: expected a permutation of XYZ, got {quote(token)}", path=path, line=line)
     return order
 
 
@@ -149,7 +152,7 @@ def _parse_bones(items: list[tuple[int, str]], path: str, units: Units) -> list[
             fields, start, expecting_limits = {}, number, 0
             continue
         if fields is None:
-            raise ParseError(f"expected 'begin', got {line[:40]!r}", path=path, line=number)
+            raise ParseError(f"expected 'begin', got {quote(line, 40)}", path=path, line=number)
         if key == "end":
             bones.append(_make_bone(fields, path, start))
             fields = None
@@ -160,15 +163,19 @@ def _parse_bones(items: list[tuple[int, str]], path: str, units: Units) -> list[
             continue
         rest = tokens[1:]
         if key == "id":
-            fields["id"] = int(_floats(rest, 1, "id", path, number)[0])
+            if not rest or not INTEGER_RE.fullmatch(rest[0]) or len(rest[0]) > 9:
+                raise ParseError(f"id: expected an integer, got {quote(rest[0]) if rest else 'nothing'}", path=path, line=number)
+            fields["id"] = int(rest[0])
         elif key == "name":
             if not rest:
                 raise ParseError("name: expected a bone name", path=path, line=number)
+            if rest[0].lower() == "root":
+                raise ParseError("name: 'root' is the root's name, expected another bone name", path=path, line=number)
             fields["name"] = rest[0]
         elif key == "direction":
             fields["direction"] = _floats(rest, 3, "direction", path, number)
         elif key == "length":
-            fields["length"] = _floats(rest, 1, "length", path, number)[0]
+            fields["length"] = _positive(_floats(rest, 1, "length", path, number)[0], "length", path, number, zero=True)
         elif key == "axis":
             fields["axis"] = _floats(rest, 3, "axis", path, number)
             fields["axis_order"] = _axis_order(rest[3] if len(rest) > 3 else "XYZ", path, number)
@@ -176,7 +183,7 @@ def _parse_bones(items: list[tuple[int, str]], path: str, units: Units) -> list[
             dof = tuple(t.lower() for t in rest)
             bad = [t for t in dof if t not in _VALID_DOF]
             if bad or len(set(dof)) != len(dof):
-                raise ParseError(f"dof: expected distinct names from rx ry rz tx ty tz l, got {' '.join(rest)!r}", path=path, line=number)
+                raise ParseError(f"dof: expected distinct names from rx ry rz tx ty tz l, got {quote(' '.join(rest))}", path=path, line=number)
             fields["dof"] = dof
         elif key == "limits":
             found = _limits(line, path, number)
@@ -185,7 +192,7 @@ def _parse_bones(items: list[tuple[int, str]], path: str, units: Units) -> list[
         elif key in ("bodymass", "cofmass"):
             continue
         else:
-            raise ParseError(f"unknown bone field {tokens[0]!r}", path=path, line=number)
+            raise ParseError(f"unknown bone field {quote(tokens[0])}", path=path, line=number)
     if fields is not None:
         raise ParseError("bone without 'end'", path=path, line=start)
     names = [b.name for b in bones]
@@ -198,10 +205,13 @@ def _parse_bones(items: list[tuple[int, str]], path: str, units: Units) -> list[
 def _limits(line: str, path: str, number: int) -> list[tuple[float, float]]:
     pairs = _LIMIT_RE.findall(line)
     if not pairs:
-        raise ParseError(f"limits: expected '(min max)', got {line[:40]!r}", path=path, line=number)
+        raise ParseError(f"limits: expected '(min max)', got {quote(line, 40)}", path=path, line=number)
     out = []
     for lo, hi in pairs:
-        out.append(_floats([lo, hi], 2, "limits", path, number))
+        low, high = _floats([lo, hi], 2, "limits", path, number, infinite=True)
+        if low > high:
+            raise ParseError(f"limits: expected (min max) with min <= max, got ({lo} {hi})", path=path, line=number)
+        out.append((low, high))
     return out  # type: ignore[return-value]
 
 
@@ -230,8 +240,9 @@ def _make_bone(fields: dict[str, object], path: str, line: int) -> Bone:
 def _parse_hierarchy(
     items: list[tuple[int, str]], path: str, bone_names: set[str]
 ) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """``(parent, children)`` pairs; refuses anything but a tree under ``root``."""
     out: list[tuple[str, tuple[str, ...]]] = []
-    seen_child: set[str] = set()
+    parent_of: dict[str, tuple[str, int]] = {}
     for number, line in items:
         tokens = line.split()
         if tokens[0].lower() in ("begin", "end"):
@@ -239,15 +250,47 @@ def _parse_hierarchy(
         parent, children = tokens[0], tokens[1:]
         for name in [parent, *children]:
             if name != "root" and name not in bone_names:
-                raise ParseError(f"hierarchy names bone {name!r}, which ':bonedata' does not define", path=path, line=number)
+                raise ParseError(f"hierarchy names bone {quote(name)}, which ':bonedata' does not define", path=path, line=number)
         for child in children:
-            if child in seen_child:
-                raise ParseError(f"bone {child!r} has two parents", path=path, line=number)
-            seen_child.add(child)
+            if child == "root":
+                raise ParseError(f"hierarchy makes 'root' a child of {parent!r}: the root has no parent", path=path, line=number)
+            if child == parent:
+                raise ParseError(f"hierarchy makes bone {child!r} its own parent", path=path, line=number)
+            if child in parent_of:
+                first, at = parent_of[child]
+                what = "is listed twice" if first == parent else f"has two parents ({first!r} on line {at} and {parent!r})"
+                raise ParseError(f"bone {child!r} {what}: each bone has one place in the hierarchy", path=path, line=number)
+            parent_of[child] = (parent, number)
         out.append((parent, tuple(children)))
-    orphans = sorted(bone_names - seen_child)
+    last = items[-1][0] if items else None
+    orphans = sorted(bone_names - set(parent_of))
     if orphans:
-        raise ParseError(f"bone {orphans[0]!r} is not in ':hierarchy'", path=path, line=items[-1][0] if items else None)
+        raise ParseError(f"bone {orphans[0]!r} is not in ':hierarchy'", path=path, line=last)
+    # every bone has one parent; those not reached from the root form cycles
+    reached = {"root"}
+    children_of: dict[str, list[str]] = {}
+    for parent, children in out:
+        children_of.setdefault(parent, []).extend(children)
+    todo = ["root"]
+    while todo:
+        for child in children_of.get(todo.pop(), ()):
+            reached.add(child)
+            todo.append(child)
+    cycle = sorted(bone_names - reached)
+    if cycle:
+        start = cycle[0]
+        loop, name = [start], parent_of[start][0]
+        while name not in loop:
+            loop.append(name)
+            name = parent_of[name][0]
+        ring = list(reversed(loop[loop.index(name) :]))  # parent first
+        shown = " -> ".join([*ring, ring[0]])
+        raise ParseError(
+            f"hierarchy has a cycle ({shown}): bones {', '.join(cycle[:6])}{' ...' if len(cycle) > 6 else ''} "
+            "are not reachable from root",
+            path=path,
+            line=parent_of[start][1],
+        )
     return tuple(out)
 
 
