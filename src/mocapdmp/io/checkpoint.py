@@ -14,12 +14,14 @@ Layout, schema version 1::
     /motions/<name>         optional motions, as in dataset files
 
 Loading reads data only: arrays and JSON. Nothing is unpickled, no
-``torch.load``.
+``torch.load``. Every array is checked against this layout before it is
+read (see :mod:`mocapdmp.io.hdf5`), and written with a Fletcher-32 checksum.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from os import PathLike
 from pathlib import Path
 
@@ -30,29 +32,49 @@ from ..core.checkpoint import Checkpoint, MovementState
 from ..core.dataset import check_motion_name
 from ..core.errors import FileFormatError
 from ..core.motion import Motion
+from ..core.skeleton import Skeleton
+from ._text import quote
 from .atomic import atomic_path
-from .hdf5 import MOTION_FILE_FORMATS, _read_strings, _STR, open_file, read_skeleton, write_header, write_motion, write_skeleton
+from .hdf5 import (
+    MOTION_FILE_FORMATS,
+    _number_attr,
+    _text_attr,
+    member,
+    open_file,
+    read_array,
+    read_skeleton,
+    read_strings,
+    read_text,
+    write_header,
+    write_motion,
+    write_skeleton,
+    write_strings,
+    write_text,
+)
 
 CHECKPOINT_FORMAT = "mocapdmp.checkpoint"
 CHECKPOINT_SCHEMA = 1
 MOTION_FILE_FORMATS[CHECKPOINT_FORMAT] = CHECKPOINT_SCHEMA  # checkpoints may carry motions too
 
+MOVEMENT_ARRAYS = ("weights", "centres", "goal", "y0", "yd0", "fill")
+"""Arrays every movement holds (discrete DMPs also ``widths``; ``names`` is optional)."""
+DMP_TYPES = ("discrete", "rhythmic")
+_NUMERIC = "fiub"
+
 
 def _write_arrays(g: h5py.Group, arrays: dict[str, np.ndarray]) -> None:
     for name, value in arrays.items():
         check_motion_name(name)
-        g.create_dataset(name, data=np.asarray(value))
-
-
-def _read_arrays(g: h5py.Group | None) -> dict[str, np.ndarray]:
-    if g is None:
-        return {}
-    return {name: np.asarray(g[name][()]) for name in g}
+        value = np.asarray(value)
+        if value.dtype.kind in "OUS":
+            write_strings(g, name, [v.decode() if isinstance(v, bytes) else str(v) for v in value.ravel()])
+        else:
+            g.create_dataset(name, data=value, fletcher32=value.ndim > 0)
 
 
 def _attr(value: object) -> object:
     if isinstance(value, (bytes, np.bytes_)):
-        return value.decode()
+        return bytes(value).decode("utf-8", "replace")
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -65,17 +87,21 @@ def write_checkpoint(
     force: bool = False,
     motions: tuple[Motion, ...] = (),
 ) -> Path:
-    """Write a checkpoint atomically; refuse to replace a file without ``force``."""
+    """Write a checkpoint atomically; refuse to replace a file without ``force``.
+
+    A Ctrl-C while it is written does not lose it: the write finishes, then
+    :class:`mocapdmp.core.Interrupted` is raised.
+    """
     p = Path(path)
-    with atomic_path(p, force=force) as tmp:
+    with atomic_path(p, force=force, on_interrupt="finish") as tmp:
         with h5py.File(tmp, "w", track_order=True) as f:
             write_header(f, CHECKPOINT_FORMAT, CHECKPOINT_SCHEMA)
             f.attrs["kind"] = checkpoint.kind
             f.attrs["fps"] = float(checkpoint.fps)
-            f.create_dataset("config", data=json.dumps(checkpoint.config, sort_keys=True), dtype=_STR)
+            write_text(f, "config", json.dumps(checkpoint.config, sort_keys=True))
             write_skeleton(f, checkpoint.skeleton)
-            f.create_dataset("channels", data=np.array(checkpoint.channels, dtype=object), dtype=_STR)
-            f.create_dataset("fill_channels", data=np.array(checkpoint.fill_channels, dtype=object), dtype=_STR)
+            write_strings(f, "channels", checkpoint.channels)
+            write_strings(f, "fill_channels", checkpoint.fill_channels)
             _write_arrays(f.create_group("params", track_order=True), checkpoint.params)
             moves = f.create_group("movements", track_order=True)
             for m in checkpoint.movements:
@@ -92,30 +118,122 @@ def write_checkpoint(
 
 
 def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
-    """Read a checkpoint file; errors for foreign, damaged or newer files."""
+    """Read a checkpoint file; errors for foreign, damaged, inconsistent or newer files."""
     p = Path(path)
     with open_file(p, [CHECKPOINT_FORMAT], {CHECKPOINT_FORMAT: CHECKPOINT_SCHEMA}) as f:
-        try:
-            config = json.loads(f["config"][()].decode() if isinstance(f["config"][()], bytes) else f["config"][()])
-            movements = tuple(
-                MovementState(
-                    label=label,
-                    arrays=_read_arrays(f["movements"][label]),
-                    attrs={k: _attr(v) for k, v in f["movements"][label].attrs.items()},
+        kind = _text_attr(f, "kind", p)
+        fps = _number_attr(f, "fps", p, positive=True)
+        config = _read_config(f, p)
+        skeleton = read_skeleton(f, p)
+        channels = _read_channels(f, "channels", skeleton, p)
+        fill_channels = _read_channels(f, "fill_channels", skeleton, p)
+        both = set(channels) & set(fill_channels)
+        if both:
+            raise FileFormatError(f"channel {sorted(both)[0]!r} is both modelled and filled", path=p)
+        params = _read_group(f, "params", p, finite=True)
+        movements = _read_movements(f, p, len(fill_channels))
+        normaliser = _read_group(f, "normaliser", p, finite=True)
+        for key in ("mean", "std"):
+            if key in normaliser and normaliser[key].shape != (len(channels),):
+                raise FileFormatError(
+                    f"/normaliser/{key} should have shape ({len(channels)},), got {normaliser[key].shape}", path=p
                 )
-                for label in f["movements"]
-            )
-            return Checkpoint(
-                kind=str(_attr(f.attrs["kind"])),
-                config=config,
-                skeleton=read_skeleton(f, p),
-                channels=_read_strings(f["channels"]),
-                fill_channels=_read_strings(f["fill_channels"]),
-                fps=float(f.attrs["fps"]),
-                params=_read_arrays(f.get("params")),
-                movements=movements,
-                normaliser=_read_arrays(f.get("normaliser")),
-                history=_read_arrays(f.get("history")),
-            )
-        except (KeyError, ValueError, json.JSONDecodeError) as exc:
-            raise FileFormatError(f"damaged checkpoint ({exc})", path=p) from None
+        if "std" in normaliser and not (normaliser["std"] > 0).all():
+            raise FileFormatError("/normaliser/std should be positive", path=p)
+        history = _read_group(f, "history", p, finite=False)
+        lengths = {v.shape for v in history.values()}
+        if any(v.ndim != 1 for v in history.values()) or len(lengths) > 1:
+            raise FileFormatError(f"/history should hold 1-D arrays of one length (steps), got shapes {sorted(lengths)}", path=p)
+        return Checkpoint(
+            kind=str(kind), config=config, skeleton=skeleton, channels=channels, fill_channels=fill_channels,
+            fps=fps, params=params, movements=movements, normaliser=normaliser, history=history,
+        )  # fmt: skip
+
+
+def _read_config(f: h5py.File, p: Path) -> dict:
+    ds = member(f, "config", p)
+    assert isinstance(ds, h5py.Dataset)
+    text = read_text(ds, p)
+    try:
+        config = json.loads(text)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise FileFormatError(f"/config is not valid JSON ({exc.__class__.__name__})", path=p) from None
+    if not isinstance(config, dict):
+        raise FileFormatError(f"/config should be a JSON object, got {type(config).__name__}", path=p)
+    return config
+
+
+def _read_channels(f: h5py.File, key: str, skeleton: Skeleton, p: Path) -> tuple[str, ...]:
+    ds = member(f, key, p)
+    assert isinstance(ds, h5py.Dataset)
+    names = read_strings(ds, p)
+    index = skeleton.channel_index
+    for name in names:
+        if name not in index:
+            raise FileFormatError(f"/{key} names {quote(name)}, which is no channel of the file's skeleton", path=p)
+    if len(set(names)) != len(names):
+        raise FileFormatError(f"/{key} names a channel twice", path=p)
+    return names
+
+
+def _read_group(f: h5py.Group, key: str, p: Path, *, finite: bool) -> dict[str, np.ndarray]:
+    """Every array of an optional group of numeric arrays."""
+    g = member(f, key, p, kind=h5py.Group, required=False)
+    if g is None:
+        return {}
+    out = {}
+    for name in g:
+        ds = member(g, name, p)
+        assert isinstance(ds, h5py.Dataset)
+        out[name] = read_array(ds, p, kinds=_NUMERIC, finite=finite)
+    return out
+
+
+def _read_movements(f: h5py.File, p: Path, n_fill: int) -> tuple[MovementState, ...]:
+    g = member(f, "movements", p, kind=h5py.Group)
+    assert isinstance(g, h5py.Group)
+    out = []
+    for label in g:
+        mg = member(g, label, p, kind=h5py.Group)
+        assert isinstance(mg, h5py.Group)
+        out.append(_read_movement(mg, label, p, n_fill))
+    return tuple(out)
+
+
+def _read_movement(g: h5py.Group, label: str, p: Path, n_fill: int) -> MovementState:
+    attrs = {k: _attr(v) for k, v in g.attrs.items()}
+    for k, v in attrs.items():
+        if not isinstance(v, (int, float, str, bool)):
+            raise FileFormatError(f"attribute {k!r} of {g.name} should be a number or text", path=p)
+    dmp = attrs.get("dmp")
+    if dmp not in DMP_TYPES:
+        raise FileFormatError(f"{g.name} attribute 'dmp' should be {' or '.join(DMP_TYPES)}, got {dmp!r}", path=p)
+    required: Sequence[str] = (*MOVEMENT_ARRAYS, "widths") if dmp == "discrete" else MOVEMENT_ARRAYS
+    for key in required:
+        member(g, key, p)  # present, and an array
+    weights = member(g, "weights", p)
+    assert isinstance(weights, h5py.Dataset)
+    if weights.ndim != 2:
+        raise FileFormatError(f"{weights.name} should have shape (n_bases, n_dims), got {weights.shape}", path=p)
+    n_bases, n_dims = weights.shape
+    for key in ("n_bases", "n_frames"):
+        if key in attrs and (not isinstance(attrs[key], int) or isinstance(attrs[key], bool) or attrs[key] < 1):
+            raise FileFormatError(f"{g.name} attribute {key!r} should be a positive integer, got {attrs[key]!r}", path=p)
+    if "n_bases" in attrs and attrs["n_bases"] != n_bases:
+        raise FileFormatError(f"{g.name} has {attrs['n_bases']} bases but weights for {n_bases}", path=p)
+    if "dt" in attrs:
+        _number_attr(g, "dt", p, positive=True)
+    shapes: dict[str, tuple[int | None, ...]] = {
+        "weights": (n_bases, n_dims), "centres": (n_bases,), "widths": (n_bases,),
+        "goal": (n_dims,), "y0": (n_dims,), "yd0": (n_dims,), "fill": (n_fill,),
+    }  # fmt: skip
+    arrays: dict[str, np.ndarray] = {}
+    for key in g:
+        ds = member(g, key, p)
+        assert isinstance(ds, h5py.Dataset)
+        if key == "names":
+            arrays[key] = np.array(read_strings(ds, p), dtype=object)
+        else:
+            # fill may hold NaN: a channel missing in every demonstration
+            arrays[key] = read_array(ds, p, kinds=_NUMERIC, shape=shapes.get(key), finite=key != "fill")
+    return MovementState(label=label, arrays=arrays, attrs=attrs)

@@ -8,16 +8,31 @@ one is upgraded on reading by explicit steps (:data:`UPGRADES`).
 Layout shared by every file that holds motions::
 
     /skeleton            attrs: name, angle_unit, length_unit, mass_unit
-    /skeleton/asf        the original ASF text (bytes, written back unchanged)
+    /skeleton/asf        the original ASF text (bytes, written back unchanged); attr sha256
     /skeleton/bones      table: id, name, parent, dof, length, direction, axis, axis_order
     /motions/<name>      attrs: fps, label, source, source_sha256, angle_unit
     /motions/<name>/values    float64 (n_frames, n_channels), gzip, chunked along time
-    /motions/<name>/channels  str (n_channels,)
+    /motions/<name>/channels  str (n_channels,); attr sha256
+
+Integrity: every numeric array is written with HDF5's Fletcher-32 checksum
+filter, and every text dataset (which HDF5 cannot filter) carries the
+SHA-256 of its text in an attribute ``sha256``; a mismatch is reported as a
+damaged file. Files written before these were added have neither and still
+read.
+
+Reading trusts nothing: every array is checked against the schema (that it
+is there, its type, its number of dimensions and its shape relative to the
+others) and against the file (its data is stored in the file, not only
+declared; it is not a link to other files) before anything is allocated,
+so a crafted or damaged file gives one line naming the file and the array.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import math
+import os
 from collections.abc import Callable, Iterator, Sequence
 from os import PathLike
 from pathlib import Path
@@ -30,15 +45,18 @@ from ..core.dataset import Dataset, check_motion_name
 from ..core.errors import DataError, FileFormatError, MocapDmpError, OutputExistsError, SchemaVersionError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
-from ._text import decode_text, encode_text
+from ._text import decode_text, encode_text, quote
 from .asf import parse_asf
-from .atomic import atomic_path
+from .atomic import atomic_path, writer_lock
 
 DATASET_FORMAT = "mocapdmp.dataset"
 DATASET_SCHEMA = 1
 CREATED_BY = f"mocapdmp {__version__}"
+VALUES_COMPRESSION = 4
+"""gzip level of motion values (shuffled first): level 4 is within 2% of level 9's size on CMU data."""
 
 _STR = h5py.string_dtype("utf-8")
+_MAX_TEXT_BYTES = 64 << 20  # an ASF or a config: far below this
 
 UPGRADES: dict[tuple[str, int], Callable[[h5py.File], None]] = {}
 """Steps that bring an in-memory view of an old file to the next schema version: ``(format, from_version) -> step``."""
@@ -47,7 +65,11 @@ UPGRADES: dict[tuple[str, int], Callable[[h5py.File], None]] = {}
 def _open_error(path: Path, exc: OSError) -> MocapDmpError:
     if not path.exists():
         return MocapDmpError("no such file", path=path)
-    return FileFormatError("not an HDF5 file (expected a mocapdmp .h5 file)", path=path)
+    if path.is_dir():
+        return MocapDmpError("is a folder, expected a mocapdmp .h5 file", path=path)
+    if not os.access(path, os.R_OK):
+        return MocapDmpError("cannot read: permission denied", path=path)
+    return FileFormatError("not an HDF5 file (expected a mocapdmp .h5 file), or a damaged one", path=path)
 
 
 @contextlib.contextmanager
@@ -60,35 +82,47 @@ def open_file(path: str | PathLike[str], formats: Sequence[str], supported: dict
         The ``format`` values accepted.
     supported
         The newest schema version this code reads, per format.
+
+    Raises
+    ------
+    FileFormatError
+        Also for damage found while the block reads the file (HDF5 errors,
+        checksum mismatches), named with the file.
     """
     p = Path(path)
     try:
         f = h5py.File(p, "r")
     except OSError as exc:
         raise _open_error(p, exc) from None
-    with f:
-        check_header(f, p, formats, supported)
-        yield f
+    try:
+        with f:
+            check_header(f, p, formats, supported)
+            yield f
+    except MocapDmpError:
+        raise
+    except MemoryError:
+        raise DataError("not enough memory to read it", path=p) from None
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+        # h5py's errors for damaged structures (broken links, unreadable headers) land here
+        raise FileFormatError(f"damaged file ({type(exc).__name__}: {quote(str(exc), 120)[1:-1]})", path=p) from None
 
 
 def check_header(f: h5py.File, path: Path, formats: Sequence[str], supported: dict[str, int]) -> tuple[str, int]:
     """The file's format and schema version; errors for a foreign or newer file."""
-    fmt = f.attrs.get("format")
-    if isinstance(fmt, bytes):
-        fmt = fmt.decode()
+    fmt = _text_attr(f, "format", path, required=False)
     if fmt is None:
         raise FileFormatError("not a mocapdmp file (no 'format' attribute)", path=path)
     if fmt not in formats:
-        raise FileFormatError(f"is a {fmt} file, expected {' or '.join(formats)}", path=path)
-    try:
-        version = int(f.attrs["schema_version"])
-    except (KeyError, TypeError, ValueError):
-        raise FileFormatError("has no integer 'schema_version' attribute", path=path) from None
+        raise FileFormatError(f"is a {quote(fmt)} file, expected {' or '.join(formats)}", path=path)
+    raw = f.attrs.get("schema_version")
+    if not isinstance(raw, (int, np.integer)) or isinstance(raw, (bool, np.bool_)):
+        raise FileFormatError("has no integer 'schema_version' attribute", path=path)
+    version = int(raw)
     newest = supported[fmt]
     if version > newest:
-        made_by = f.attrs.get("created_by", "a newer mocapdmp")
+        made_by = _text_attr(f, "created_by", path, required=False) or "a newer mocapdmp"
         raise SchemaVersionError(
-            f"{fmt} schema version {version} (written by {made_by}) is newer than this "
+            f"{fmt} schema version {version} (written by {quote(made_by)[1:-1]}) is newer than this "
             f"mocapdmp {__version__} reads (up to {newest}); upgrade mocapdmp",
             path=path,
         )
@@ -103,12 +137,217 @@ def write_header(f: h5py.File, fmt: str, version: int) -> None:
     f.attrs["created_by"] = CREATED_BY
 
 
-def _strings(values: Sequence[str]) -> np.ndarray:
-    return np.array(list(values), dtype=object)
+# --- checked reading ------------------------------------------------------------
 
 
-def _read_strings(ds: h5py.Dataset) -> tuple[str, ...]:
-    return tuple(s.decode() if isinstance(s, bytes) else str(s) for s in ds[()])
+def _text_attr(obj: h5py.HLObject, key: str, path: Path, *, required: bool = True, default: str | None = None) -> str | None:
+    """A string attribute; bytes are decoded; anything else is an error."""
+    if key not in obj.attrs:
+        if required:
+            raise FileFormatError(f"{obj.name} lacks its attribute {key!r}", path=path)
+        return default
+    value = obj.attrs[key]
+    if isinstance(value, (bytes, np.bytes_)):
+        value = bytes(value).decode("utf-8", "replace")
+    if not isinstance(value, str):
+        raise FileFormatError(f"attribute {key!r} of {obj.name} should be text, got {type(value).__name__}", path=path)
+    return value
+
+
+def _number_attr(obj: h5py.HLObject, key: str, path: Path, *, positive: bool = False) -> float:
+    """A finite number attribute (positive with ``positive``)."""
+    if key not in obj.attrs:
+        raise FileFormatError(f"{obj.name} lacks its attribute {key!r}", path=path)
+    value = obj.attrs[key]
+    if isinstance(value, np.ndarray) and value.shape in ((), (1,)):
+        value = value.reshape(()).item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise FileFormatError(f"attribute {key!r} of {obj.name} should be a number, got {type(value).__name__}", path=path)
+    x = float(value)
+    if not math.isfinite(x) or (positive and x <= 0):
+        raise FileFormatError(
+            f"attribute {key!r} of {obj.name} should be a {'positive' if positive else 'finite'} number, got {x!r}", path=path
+        )
+    return x
+
+
+def member(parent: h5py.Group, key: str, path: Path, *, kind: type = h5py.Dataset, required: bool = True) -> h5py.HLObject | None:
+    """``parent[key]`` if it is there and of ``kind`` (a dataset or a group); never follows a link to another file."""
+    where = _join(parent.name, key)
+    try:
+        link = parent.get(key, getlink=True)
+        if isinstance(link, h5py.ExternalLink):
+            raise FileFormatError(f"{where} is a link to another file", path=path)
+        obj = parent.get(key) if link is not None else None
+    except (KeyError, ValueError, OSError, RuntimeError):
+        raise FileFormatError(f"damaged: {where} cannot be opened", path=path) from None
+    if obj is None:
+        if required:
+            raise FileFormatError(f"lacks {where}", path=path)
+        return None
+    if not isinstance(obj, kind):
+        want = "an array" if kind is h5py.Dataset else "a group"
+        raise FileFormatError(f"{where} should be {want}", path=path)
+    return obj
+
+
+def _join(group: str | None, key: str) -> str:
+    return f"{(group or '').rstrip('/')}/{key}"
+
+
+def _memory_bytes() -> int:
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 1 << 40
+
+
+def check_stored(ds: h5py.Dataset, path: Path) -> None:
+    """Refuse an array whose data is not in the file: declared only, in other files, or beyond memory."""
+    if ds.is_virtual:
+        raise FileFormatError(f"{ds.name} is a virtual dataset (it refers to other files)", path=path)
+    dcpl = ds.id.get_create_plist()
+    if dcpl.get_external_count() > 0:
+        raise FileFormatError(f"{ds.name} keeps its data in external files", path=path)
+    nbytes = int(ds.size) * ds.dtype.itemsize
+    if nbytes == 0:
+        return
+    if nbytes > _memory_bytes():
+        raise FileFormatError(
+            f"{ds.name} declares shape {ds.shape} ({nbytes / 2**30:,.1f} GiB), more than this machine's memory", path=path
+        )
+    if ds.chunks is not None:
+        expected = math.prod(-(-s // c) for s, c in zip(ds.shape, ds.chunks))
+        if ds.id.get_num_chunks() < expected:
+            raise FileFormatError(f"{ds.name} declares shape {ds.shape} but holds the data of only part of it", path=path)
+    elif ds.id.get_storage_size() < nbytes:
+        raise FileFormatError(f"{ds.name} declares shape {ds.shape} but holds the data of only part of it", path=path)
+
+
+def _read(ds: h5py.Dataset, path: Path) -> np.ndarray:
+    try:
+        return ds[()]
+    except OSError as exc:
+        detail = "its checksum does not match" if "filter" in str(exc) else f"HDF5: {quote(str(exc), 80)[1:-1]}"
+        raise FileFormatError(f"damaged: {ds.name} cannot be read back ({detail}; the file changed after it was written)", path=path) from None
+    except MemoryError:
+        raise DataError(f"not enough memory to read {ds.name} (shape {ds.shape})", path=path) from None
+
+
+def read_array(
+    ds: h5py.Dataset,
+    path: Path,
+    *,
+    kinds: str = "f",
+    shape: Sequence[int | None] | None = None,
+    ndim: int | None = None,
+    finite: bool = False,
+) -> np.ndarray:
+    """An array checked before it is read.
+
+    Parameters
+    ----------
+    kinds
+        Accepted numpy dtype kinds (``f`` float, ``i``/``u`` integer, ``b`` bool).
+    shape
+        The expected shape; ``None`` for a free dimension.
+    ndim
+        The expected number of dimensions (implied by ``shape``).
+    finite
+        Refuse NaN and infinite values; by default only infinite ones are refused.
+    """
+    if ds.dtype.kind not in kinds or ds.dtype.fields is not None or ds.dtype.subdtype is not None:
+        raise FileFormatError(f"{ds.name} should hold {_kind_names(kinds)}, got {ds.dtype}", path=path)
+    want_ndim = len(shape) if shape is not None else ndim
+    if want_ndim is not None and ds.ndim != want_ndim:
+        raise FileFormatError(f"{ds.name} should have {want_ndim} dimension(s), got shape {ds.shape}", path=path)
+    if shape is not None:
+        for got, want in zip(ds.shape, shape):
+            if want is not None and got != want:
+                expected = "(" + ", ".join("n" if w is None else str(w) for w in shape) + ("," if len(shape) == 1 else "") + ")"
+                raise FileFormatError(f"{ds.name} should have shape {expected}, got {ds.shape}", path=path)
+    check_stored(ds, path)
+    value = np.asarray(_read(ds, path))
+    if value.dtype.kind == "f":
+        bad = ~np.isfinite(value) if finite else np.isinf(value)
+        if bad.any():
+            raise FileFormatError(f"{ds.name} holds {'non-finite' if finite else 'infinite'} values", path=path)
+    return value
+
+
+def _kind_names(kinds: str) -> str:
+    names = {"f": "floating-point numbers", "i": "integers", "u": "integers", "b": "booleans"}
+    return " or ".join(dict.fromkeys(names[k] for k in kinds))
+
+
+def _text_digest(items: Sequence[str]) -> str:
+    return hashlib.sha256("\0".join(items).encode("utf-8", "surrogateescape")).hexdigest()
+
+
+def write_strings(g: h5py.Group, name: str, values: Sequence[str]) -> h5py.Dataset:
+    """A 1-D text array with the SHA-256 of its text (HDF5 cannot checksum variable-length strings)."""
+    items = [str(v) for v in values]
+    ds = g.create_dataset(name, data=np.array(items, dtype=object), dtype=_STR)
+    ds.attrs["sha256"] = _text_digest(items)
+    return ds
+
+
+def write_text(g: h5py.Group, name: str, text: str) -> h5py.Dataset:
+    """One text with the SHA-256 of its bytes."""
+    raw = encode_text(text)
+    try:
+        raw.decode("utf-8")  # stored as text where it is text, so h5dump shows it
+        ds = g.create_dataset(name, data=text, dtype=_STR)
+    except UnicodeDecodeError:
+        ds = g.create_dataset(name, data=np.void(raw))
+    ds.attrs["sha256"] = hashlib.sha256(raw).hexdigest()
+    return ds
+
+
+def _check_digest(ds: h5py.Dataset, digest: str, path: Path) -> None:
+    stored = _text_attr(ds, "sha256", path, required=False)
+    if stored is not None and stored != digest:
+        raise FileFormatError(f"damaged: {ds.name} does not match its SHA-256 (the file changed after it was written)", path=path)
+
+
+def read_strings(ds: h5py.Dataset, path: Path, *, length: int | None = None) -> tuple[str, ...]:
+    """A 1-D text array, checked (type, length, size, digest)."""
+    if h5py.check_string_dtype(ds.dtype) is None and ds.dtype.kind not in "SO":
+        raise FileFormatError(f"{ds.name} should hold text, got {ds.dtype}", path=path)
+    if ds.ndim != 1:
+        raise FileFormatError(f"{ds.name} should be a 1-D list of names, got shape {ds.shape}", path=path)
+    if length is not None and ds.shape[0] != length:
+        raise FileFormatError(f"{ds.name} should hold {length} names, got {ds.shape[0]}", path=path)
+    check_stored(ds, path)
+    raw = _read(ds, path)
+    items = tuple(s.decode("utf-8", "surrogateescape") if isinstance(s, bytes) else str(s) for s in raw)
+    if sum(len(s) for s in items) > _MAX_TEXT_BYTES:
+        raise FileFormatError(f"{ds.name} holds more text than any mocapdmp file would", path=path)
+    _check_digest(ds, _text_digest(items), path)
+    return items
+
+
+def read_text(ds: h5py.Dataset, path: Path) -> str:
+    """One text (a scalar string, or opaque bytes), checked."""
+    if ds.shape != ():
+        raise FileFormatError(f"{ds.name} should be one text, got shape {ds.shape}", path=path)
+    if h5py.check_string_dtype(ds.dtype) is None and ds.dtype.kind != "V":
+        raise FileFormatError(f"{ds.name} should hold text, got {ds.dtype}", path=path)
+    check_stored(ds, path)
+    raw = _read(ds, path)
+    if isinstance(raw, np.void):
+        data = raw.tobytes()
+    elif isinstance(raw, bytes):
+        data = raw
+    else:
+        data = encode_text(str(raw))
+    if len(data) > _MAX_TEXT_BYTES:
+        raise FileFormatError(f"{ds.name} holds more text than any mocapdmp file would", path=path)
+    _check_digest(ds, hashlib.sha256(data).hexdigest(), path)
+    return decode_text(data, path=f"{path}:{ds.name}", kind="text") if data else ""
+
+
+# --- skeletons and motions --------------------------------------------------------
 
 
 def write_skeleton(f: h5py.File, skeleton: Skeleton) -> None:
@@ -118,12 +357,7 @@ def write_skeleton(f: h5py.File, skeleton: Skeleton) -> None:
     g.attrs["angle_unit"] = skeleton.units.angle
     g.attrs["length_unit"] = skeleton.units.length
     g.attrs["mass_unit"] = skeleton.units.mass
-    raw = encode_text(skeleton.asf_text)
-    try:
-        raw.decode("utf-8")  # stored as text where it is text, so h5dump shows it
-        g.create_dataset("asf", data=skeleton.asf_text, dtype=_STR)
-    except UnicodeDecodeError:
-        g.create_dataset("asf", data=np.void(raw))
+    write_text(g, "asf", skeleton.asf_text)
     parents = skeleton.parents
     table = np.array(
         [
@@ -150,16 +384,17 @@ def write_skeleton(f: h5py.File, skeleton: Skeleton) -> None:
             ("axis_order", "S3"),
         ],
     )
-    g.create_dataset("bones", data=table)
+    g.create_dataset("bones", data=table, fletcher32=table.size > 0)
 
 
 def read_skeleton(f: h5py.File, path: Path) -> Skeleton:
-    try:
-        raw = f["skeleton/asf"][()]
-    except KeyError:
-        raise FileFormatError("has no /skeleton/asf", path=path) from None
-    data = raw.tobytes() if isinstance(raw, np.void) else (raw if isinstance(raw, bytes) else encode_text(str(raw)))
-    return parse_asf(decode_text(data, path=f"{path}:/skeleton/asf", kind="ASF"), path=f"{path}:/skeleton/asf")
+    """The skeleton of a file, parsed from its ASF text (so every ASF check applies)."""
+    g = member(f, "skeleton", path, kind=h5py.Group)
+    assert g is not None
+    ds = member(g, "asf", path)
+    assert isinstance(ds, h5py.Dataset)
+    text = read_text(ds, path)
+    return parse_asf(text, path=f"{path}:/skeleton/asf")
 
 
 def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
@@ -172,11 +407,12 @@ def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
         "values",
         data=motion.values,
         compression="gzip",
-        compression_opts=4,
-        chunks=(max(1, min(n_frames, 512)), max(1, n_channels)) if n_frames and n_channels else None,
+        compression_opts=VALUES_COMPRESSION,
+        chunks=(max(1, min(n_frames, 512)), max(1, n_channels)),
         shuffle=True,
+        fletcher32=True,
     )
-    g.create_dataset("channels", data=_strings(motion.channels), dtype=_STR)
+    write_strings(g, "channels", motion.channels)
     g.attrs["fps"] = float(motion.fps)
     g.attrs["label"] = motion.label or ""
     g.attrs["source"] = motion.source or ""
@@ -185,34 +421,84 @@ def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
 
 
 def read_motion(g: h5py.Group, skeleton: Skeleton, path: Path) -> Motion:
-    try:
-        values = g["values"][()]
-        channels = _read_strings(g["channels"])
-        fps = float(g.attrs["fps"])
-    except KeyError as exc:
-        raise FileFormatError(f"motion {g.name} lacks {exc.args[0] if exc.args else 'a field'}", path=path) from None
-    unit = g.attrs.get("angle_unit", skeleton.units.angle)
+    """One motion group, checked against the schema and the skeleton."""
+    name = g.name.rsplit("/", 1)[-1]
+    values_ds = member(g, "values", path)
+    channels_ds = member(g, "channels", path)
+    assert isinstance(values_ds, h5py.Dataset) and isinstance(channels_ds, h5py.Dataset)
+    if values_ds.ndim != 2:
+        raise FileFormatError(f"{values_ds.name} should have 2 dimensions (frames, channels), got shape {values_ds.shape}", path=path)
+    channels = read_strings(channels_ds, path, length=values_ds.shape[1])
+    index = skeleton.channel_index
+    unknown = [c for c in channels if c not in index]
+    if unknown:
+        raise FileFormatError(f"{channels_ds.name} names {quote(unknown[0])}, which is no channel of the file's skeleton", path=path)
+    fps = _number_attr(g, "fps", path, positive=True)
+    unit = _text_attr(g, "angle_unit", path, required=False, default=skeleton.units.angle)
     if unit != skeleton.units.angle:
-        raise FileFormatError(f"motion {g.name} is in {unit}, its skeleton in {skeleton.units.angle}", path=path)
-    return Motion(
-        values=values,
-        channels=channels,
-        fps=fps,
-        skeleton=skeleton,
-        name=g.name.rsplit("/", 1)[-1],
-        label=str(g.attrs.get("label", "")) or None,
-        source=str(g.attrs.get("source", "")) or None,
-        source_sha256=str(g.attrs.get("source_sha256", "")) or None,
-    )
+        raise FileFormatError(f"motion {g.name} is in {quote(unit or '')}, its skeleton in {skeleton.units.angle}", path=path)
+    label = _text_attr(g, "label", path, required=False, default="")
+    source = _text_attr(g, "source", path, required=False, default="")
+    sha = _text_attr(g, "source_sha256", path, required=False, default="")
+    values = read_array(values_ds, path, kinds="f", ndim=2)
+    try:
+        return Motion(
+            values=values, channels=channels, fps=fps, skeleton=skeleton, name=name,
+            label=label or None, source=source or None, source_sha256=sha or None,
+        )  # fmt: skip
+    except MocapDmpError as exc:
+        raise FileFormatError(f"motion {g.name}: {exc.message}", path=path) from None
 
 
 def read_motions(f: h5py.File, path: Path, group: str = "motions") -> Dataset:
     skeleton = read_skeleton(f, path)
     motions = []
-    if group in f:
-        for name in f[group]:
-            motions.append(read_motion(f[group][name], skeleton, path))
-    return Dataset(skeleton=skeleton, motions=tuple(motions))
+    parent = member(f, group, path, kind=h5py.Group, required=False)
+    if parent is not None:
+        for name in parent:
+            g = member(parent, name, path, kind=h5py.Group)
+            assert isinstance(g, h5py.Group)
+            motions.append(read_motion(g, skeleton, path))
+    try:
+        return Dataset(skeleton=skeleton, motions=tuple(motions))
+    except MocapDmpError as exc:
+        raise FileFormatError(exc.message, path=path) from None
+
+
+def skeleton_difference(a: Skeleton, b: Skeleton) -> str | None:
+    """How skeleton ``b`` differs from ``a`` (units, root, bones, lengths, hierarchy), or ``None``.
+
+    Names, version and documentation may differ; numbers are compared to the
+    six significant digits ASF files carry.
+    """
+    close = lambda x, y: all(math.isclose(p, q, rel_tol=1e-6, abs_tol=1e-9) for p, q in zip(x, y))  # noqa: E731
+    if a.units.angle != b.units.angle or not close((a.units.length, a.units.mass), (b.units.length, b.units.mass)):
+        return f"units differ (length {a.units.length:g} {a.units.angle} here, {b.units.length:g} {b.units.angle} there)"
+    if a.root.order != b.root.order or a.root.axis != b.root.axis:
+        return "the root's channel order or axis differs"
+    if not close(a.root.position + a.root.orientation, b.root.position + b.root.orientation):
+        return "the root's rest position or orientation differs"
+    if a.bone_names != b.bone_names:
+        return f"bones differ ({', '.join(sorted(set(a.bone_names) ^ set(b.bone_names))[:4]) or 'order'})"
+    for x, y in zip(a.bones, b.bones):
+        if x.dof != y.dof or x.axis_order != y.axis_order:
+            return f"bone {x.name!r} has other dof or axis order"
+        if not close((x.length,), (y.length,)):
+            return f"bone {x.name!r} is {x.length:g} long here, {y.length:g} there"
+        if not close(x.direction + x.axis, y.direction + y.axis):
+            return f"bone {x.name!r} points another way"
+    if a.hierarchy != b.hierarchy:
+        return "the hierarchy differs"
+    return None
+
+
+def _check_same_skeleton(stored: Skeleton, motions: Sequence[Motion], path: Path) -> None:
+    for m in motions:
+        diff = skeleton_difference(stored, m.skeleton)
+        if diff is not None:
+            raise SkeletonMismatchError(
+                f"holds motions on another skeleton than motion {m.name!r}'s: {diff}; put it in another file", path=path
+            )
 
 
 # --- dataset files ---------------------------------------------------------
@@ -237,54 +523,67 @@ def read_file_info(path: str | PathLike[str]) -> dict[str, object]:
     p = Path(path)
     with open_file(p, list(MOTION_FILE_FORMATS), MOTION_FILE_FORMATS) as f:
         return {
-            "format": str(f.attrs["format"]),
+            "format": _text_attr(f, "format", p),
             "schema_version": int(f.attrs["schema_version"]),
-            "created_by": str(f.attrs.get("created_by", "")),
+            "created_by": _text_attr(f, "created_by", p, required=False, default=""),
         }
 
 
 def write_dataset(path: str | PathLike[str], dataset: Dataset, *, force: bool = False) -> Path:
     """Write a new dataset file atomically; refuse to replace one without ``force``."""
     p = Path(path)
+    _check_same_skeleton(dataset.skeleton, dataset.motions, p)
     with atomic_path(p, force=force) as tmp:
-        with h5py.File(tmp, "w") as f:
-            write_header(f, DATASET_FORMAT, DATASET_SCHEMA)
-            write_skeleton(f, dataset.skeleton)
-            f.create_group("motions", track_order=True)
-            for m in dataset.motions:
-                write_motion(f, m)
+        _write_new(tmp, dataset)
     return p
+
+
+def _write_new(tmp: Path, dataset: Dataset) -> None:
+    with h5py.File(tmp, "w") as f:
+        write_header(f, DATASET_FORMAT, DATASET_SCHEMA)
+        write_skeleton(f, dataset.skeleton)
+        f.create_group("motions", track_order=True)
+        for m in dataset.motions:
+            write_motion(f, m)
 
 
 def add_motions(path: str | PathLike[str], motions: Sequence[Motion], *, force: bool = False) -> Path:
     """Add motions to a dataset file, creating it if needed.
 
-    The file is changed atomically (a copy is edited, then renamed over it).
-    A motion whose name is already in the file is an error, unless ``force``
-    replaces it. The motions must be on the file's skeleton.
+    The file is changed atomically (a copy is edited, then renamed over it),
+    by one writer at a time: the file is read again once this writer holds
+    its lock, so concurrent imports into one file all arrive. A motion whose
+    name is already in the file is an error, unless ``force`` replaces it.
+    The motions must be on the file's skeleton (same bones, lengths,
+    directions and units).
     """
     if not motions:
         raise DataError("no motions to add")
     p = Path(path)
     skeleton = motions[0].skeleton
     Dataset(skeleton=skeleton, motions=tuple(motions))  # names unique, one skeleton
-    if not p.exists():
-        return write_dataset(p, Dataset(skeleton=skeleton, motions=tuple(motions)))
-    with open_file(p, [DATASET_FORMAT], {DATASET_FORMAT: DATASET_SCHEMA}) as f:
-        stored = read_skeleton(f, p)
-        existing = set(f["motions"]) if "motions" in f else set()
-    if not stored.same_structure(skeleton):
-        raise SkeletonMismatchError("holds motions on another skeleton (bones or dof differ)", path=p)
-    clash = sorted(existing & {m.name for m in motions})
-    if clash and not force:
-        raise OutputExistsError(
-            f"already holds motion {clash[0]!r}; pass --force to replace it or --name to choose another", path=p
-        )
-    with atomic_path(p, copy_existing=True) as tmp:
-        with h5py.File(tmp, "a") as f:
-            for m in motions:
-                if m.name in f["motions"]:
-                    del f["motions"][m.name]
-                write_motion(f, m.replace(skeleton=stored))
-            f.attrs["created_by"] = CREATED_BY
+    _check_same_skeleton(skeleton, motions, p)
+    with writer_lock(p):
+        if not p.exists():
+            with atomic_path(p) as tmp:
+                _write_new(tmp, Dataset(skeleton=skeleton, motions=tuple(motions)))
+            return p
+        with open_file(p, [DATASET_FORMAT], {DATASET_FORMAT: DATASET_SCHEMA}) as f:
+            stored = read_skeleton(f, p)
+            group = member(f, "motions", p, kind=h5py.Group, required=False)
+            existing = set(group) if group is not None else set()
+        _check_same_skeleton(stored, motions, p)
+        clash = sorted(existing & {m.name for m in motions})
+        if clash and not force:
+            raise OutputExistsError(
+                f"already holds motion {clash[0]!r}; pass --force to replace it or --name to choose another", path=p
+            )
+        with atomic_path(p, copy_existing=True) as tmp:
+            with h5py.File(tmp, "a") as f:
+                parent = f.require_group("motions")
+                for m in motions:
+                    if m.name in parent:
+                        del parent[m.name]
+                    write_motion(f, m)
+                f.attrs["created_by"] = CREATED_BY
     return p
