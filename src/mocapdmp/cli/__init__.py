@@ -1,5 +1,34 @@
-"""The ``mocapdmp`` command line: the only code that imports typer or rich."""
+"""The ``mocapdmp`` command line: the only code that imports typer or rich.
 
-from .app import app, main
+Ctrl-C while the command starts (importing typer, numpy, h5py, which the
+console script does when it imports this package) ends in one line and exit
+code 130, like Ctrl-C anywhere else, instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+try:
+    from .app import app, run
+except KeyboardInterrupt:
+    sys.stderr.write("error: interrupted; no file was changed\n")
+    raise SystemExit(130) from None
+
+
+def main() -> None:
+    """Entry point of the ``mocapdmp`` console script."""
+    try:
+        run()
+    except KeyboardInterrupt:
+        # outside a command body: typer building the commands, or after the command
+        try:
+            from ._common import error_line, interrupted_message
+
+            error_line(interrupted_message())
+        except BaseException:  # noqa: BLE001 - a second Ctrl-C here still ends in one line
+            sys.stderr.write("error: interrupted\n")
+        sys.exit(130)
+
 
 __all__ = ["app", "main"]

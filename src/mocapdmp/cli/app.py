@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.table import Table
 
 from .. import __version__
-from ._common import command, out, print_json
+from . import _common
+from ._common import command, error_line, interrupted_message, out, print_json, say, unexpected_message
 
 app = typer.Typer(
     name="mocapdmp",
@@ -65,8 +66,8 @@ def import_amc_cmd(
 
     result = import_amc(files, asf=asf, fps=fps, out=out_path, label=label, names=name or None, force=force)
     for n, frames in zip(result.names, result.frames):
-        out.print(f"imported {n}: {frames} frames at {result.fps:g} fps")
-    out.print(f"wrote {result.path}")
+        say(f"imported {n}: {frames} frames at {result.fps:g} fps")
+    say(f"wrote {result.path}")
 
 
 @app.command("info")
@@ -76,6 +77,8 @@ def info_cmd(
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Show the motions, frames, fps, labels and channels of a file."""
+    from rich.table import Table
+
     from ..services import dataset_info
 
     info = dataset_info(file)
@@ -120,14 +123,31 @@ def export_amc_cmd(
     from ..services import export_amc
 
     result = export_amc(file, motion=motion, out=out_path, asf_out=asf_out, force=force)
-    out.print(f"wrote {result.amc} ({result.frames} frames, {result.fps:g} fps)")
+    say(f"wrote {result.amc} ({result.frames} frames, {result.fps:g} fps)")
     if result.asf is not None:
-        out.print(f"wrote {result.asf}")
+        say(f"wrote {result.asf}")
+
+
+def run() -> None:
+    """Run the app on ``sys.argv``: every failure outside a command body is one line too."""
+    try:
+        app()
+    except SystemExit as exc:
+        if exc.code == 130 and not _common.reported:  # Ctrl-C while typer parsed the command line
+            error_line(interrupted_message())
+        raise
+    except KeyboardInterrupt:
+        raise
+    except Exception as exc:  # noqa: BLE001 - typer building the commands, or a bug outside a command body
+        error_line(unexpected_message(exc))
+        sys.exit(1)
 
 
 def main() -> None:
-    """Entry point of the ``mocapdmp`` console script."""
-    app()
+    """Entry point of the ``mocapdmp`` console script (see :func:`mocapdmp.cli.main`)."""
+    from . import main as package_main  # noqa: PLC0415 - the package imports this module
+
+    package_main()
 
 
 from . import demo_cmds, models_cmds, show_cmds  # noqa: E402,F401  (registers the commands)

@@ -6,9 +6,8 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.table import Table
 
-from ._common import command, err, out
+from ._common import command, err, out, say
 from .app import ForceOption, app
 
 
@@ -28,6 +27,8 @@ def demo_cmd(
 ) -> None:
     """The whole pipeline on an embedded default (no download): import, train, evaluate, reconstruct,
     interpolate, export, figures and a render; writes DIR/report.md."""
+    from rich.table import Table
+
     from ..services.demo import run_demo
 
     report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force, quick=quick,
@@ -57,11 +58,13 @@ def fetch_cmu_cmd(
     """Download a subject's ASF and AMC files from the CMU Graphics Lab Motion Capture Database."""
     from ..services.fetch import ACKNOWLEDGEMENT, TERMS, fetch_cmu
 
-    out.print(TERMS, markup=False)
+    say(TERMS)
     result = fetch_cmu(subject, trials=trials, out=out_dir, base_url=base_url, retries=retries,
                        progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
-    out.print(
+    for warning in result.warnings:
+        err.print(f"warning: {warning}", style="yellow", markup=False)
+    say(
         f"{len(result.downloaded)} downloaded, {len(result.skipped)} already complete, in {result.folder} "
         f"(manifest {result.manifest.name})"
     )
-    out.print(ACKNOWLEDGEMENT, markup=False)
+    say(ACKNOWLEDGEMENT)

@@ -72,7 +72,11 @@ class UnknownNameError(MocapDmpError):
         shown = ", ".join(self.valid[:60])
         if len(self.valid) > 60:
             shown += f", ... ({len(self.valid)} in all)"
-        super().__init__(f"unknown {kind} {name!r}; valid: {shown}", path=path)
+        quoted = repr(name) if len(name) <= 80 else f"{name[:80]!r}..."
+        if self.valid:
+            super().__init__(f"unknown {kind} {quoted}; valid: {shown}", path=path)
+        else:
+            super().__init__(f"unknown {kind} {quoted}: there are none", path=path)
 
 
 class FileFormatError(MocapDmpError):

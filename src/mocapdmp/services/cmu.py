@@ -15,19 +15,22 @@ DEFAULT_LABELS_35 = {"walk": "01-16,28,30-34", "run": "17,19-26"}
 """Subject 35's trials by movement."""
 
 
-def parse_ranges(text: str) -> list[int]:
-    """``01-16,28,30-34`` to ``[1, ..., 16, 28, 30, ..., 34]``."""
+def parse_ranges(text: str, *, highest: int = 9999) -> list[int]:
+    """``01-16,28,30-34`` to ``[1, ..., 16, 28, 30, ..., 34]``; numbers above ``highest`` are refused."""
     out: list[int] = []
     for part in text.split(","):
         part = part.strip()
         if not part:
             continue
-        m = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
+        m = re.fullmatch(r"(\d{1,9})(?:-(\d{1,9}))?", part, re.ASCII)
         if not m:
-            raise ConfigError(f"expected trial numbers like 01-16,28, got {part!r}")
+            shown = part if len(part) <= 40 else part[:40] + "..."
+            raise ConfigError(f"expected trial numbers like 01-16,28, got {shown!r}")
         lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
         if hi < lo:
             raise ConfigError(f"empty range {part!r}")
+        if hi > highest:
+            raise ConfigError(f"trial numbers go up to {highest}, got {hi} in {part!r}")
         out.extend(range(lo, hi + 1))
     return out
 

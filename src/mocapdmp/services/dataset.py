@@ -8,7 +8,7 @@ from os import PathLike
 from pathlib import Path
 
 from ..core.dataset import Dataset, check_label
-from ..core.errors import ConfigError, DataError
+from ..core.errors import ConfigError, DataError, MocapDmpError, UnknownNameError
 from ..core.motion import Motion
 from ..io import CHECKPOINT_FORMAT, add_motions, read_amc, read_asf, read_checkpoint, read_dataset, read_file_info, write_amc
 from ..io.amc import format_amc
@@ -175,13 +175,27 @@ def export_amc(
 
 def pick_motion(dataset: Dataset, name: str | None, path: str | PathLike[str]) -> Motion:
     """The named motion, or the only one; a clear error otherwise."""
+    if not dataset.motions:
+        raise DataError(no_motions_message(path), path=path)
     if name is not None:
-        return dataset.motion(name)
+        try:
+            return dataset.motion(name)
+        except UnknownNameError as exc:
+            raise UnknownNameError("motion", name, exc.valid, path=path) from None
     if len(dataset) == 1:
         return dataset.motions[0]
-    if not dataset.motions:
-        raise DataError("holds no motions", path=path)
     raise ConfigError(f"{path} holds {len(dataset)} motions; choose one with --motion ({', '.join(dataset.names)})")
 
 
-__all__ = ["ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc", "pick_motion", "write_amc"]
+def no_motions_message(path: str | PathLike[str]) -> str:
+    """Why a file offers no motion: empty, or a checkpoint (a model, not motions)."""
+    try:
+        is_model = read_file_info(path)["format"] == CHECKPOINT_FORMAT
+    except MocapDmpError:
+        is_model = False
+    if is_model:
+        return "is a model checkpoint and holds no motions; give a dataset file, or make motions with generate"
+    return "holds no motions"
+
+
+__all__ = ["ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc", "no_motions_message", "pick_motion", "write_amc"]

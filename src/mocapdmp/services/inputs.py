@@ -7,10 +7,11 @@ from os import PathLike
 from pathlib import Path
 
 from ..core.dataset import check_label
-from ..core.errors import ConfigError, MocapDmpError, UnknownNameError
+from ..core.errors import ConfigError, DataError, MocapDmpError, UnknownNameError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
 from ..io import read_amc, read_asf, read_dataset
+from .dataset import no_motions_message, pick_motion
 
 AMC_SUFFIXES = (".amc",)
 
@@ -68,7 +69,9 @@ def load_motions(
         path, name = split_motion_ref(text)
         dataset = read_dataset(path)
         if name is not None:
-            out.append(dataset.motion(name))
+            out.append(pick_motion(dataset, name, path))
+        elif not dataset.motions:
+            raise DataError(no_motions_message(path), path=path)
         else:
             out.extend(dataset.motions)
     if motions:
