@@ -9,6 +9,7 @@ they are on, so every reader of a format sees the same lines and tokens.
 from __future__ import annotations
 
 import re
+import unicodedata
 from os import PathLike
 from pathlib import Path
 
@@ -94,7 +95,7 @@ def sniff(head: bytes, *, path: str | PathLike[str], kind: str) -> int:
 
 
 def check_line(line: str, *, path: str | PathLike[str], number: int, kind: str) -> None:
-    """Refuse a control character (other than tab) in one line of text (its ``\\n`` and final ``\\r`` removed)."""
+    """Refuse a control character (other than tab) in one line of text (without its ``\\n`` and final ``\\r``)."""
     found = _CONTROL_RE.search(line)
     if found is None:
         return
@@ -104,6 +105,20 @@ def check_line(line: str, *, path: str | PathLike[str], number: int, kind: str) 
     name = _CONTROL_NAMES.get(code, "control character")
     what = "a stray carriage return (line ends must be \\n or \\r\\n)" if code == 0x0D else f"a {name} (0x{code:02X})"
     raise ParseError(f"{what} at column {found.start() + 1}, expected {kind} text", path=path, line=number)
+
+
+def check_spaces(line: str, *, path: str | PathLike[str], number: int) -> None:
+    """Refuse a space other than space and tab (no-break, em, ...) in a line of tokens (not a comment)."""
+    if line.isascii():
+        return
+    for column, char in enumerate(line, start=1):
+        if char.isspace() and char not in " \t":
+            name = unicodedata.name(char, "space").lower()
+            raise ParseError(
+                f"a {name} (U+{ord(char):04X}) at column {column}: tokens are separated by spaces and tabs only",
+                path=path,
+                line=number,
+            )
 
 
 def split_lines(text: str) -> list[str]:
@@ -141,14 +156,14 @@ def split_tokens(line: str) -> list[str]:
 NUMBER_RE = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[nN][aA][nN])", re.ASCII)
 """A number in the text formats: decimal (``-1.5``, ``2e-3``, ``.5``) or ``nan``; no ``inf``, ``1_000`` or non-ASCII digits."""
 INTEGER_RE = re.compile(r"[+-]?\d+", re.ASCII)
-_INFINITY_RE = re.compile(r"[+-]?inf(?:inity)?", re.ASCII | re.IGNORECASE)
+INFINITY_RE = re.compile(r"[+-]?inf(?:inity)?", re.ASCII | re.IGNORECASE)
 
 
 def parse_number(
     token: str, what: str, *, path: str | PathLike[str], line: int, nan: bool = False, infinite: bool = False
 ) -> float:
     """A finite number; NaN only with ``nan``, ``inf`` / ``-inf`` only with ``infinite`` (ASF limits)."""
-    if infinite and _INFINITY_RE.fullmatch(token):
+    if infinite and INFINITY_RE.fullmatch(token):
         return float(token)
     if not NUMBER_RE.fullmatch(token):
         raise ParseError(f"{what}: expected a number, got {quote(token)}", path=path, line=line)

@@ -41,7 +41,7 @@ from .. import __version__
 from ..core.errors import DataError, ParseError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
-from ._text import NUMBER_RE, check_line, encode_text, open_error, quote, sniff, split_tokens
+from ._text import INFINITY_RE, NUMBER_RE, check_line, check_spaces, encode_text, open_error, quote, sniff, split_tokens
 from .atomic import atomic_write_bytes
 
 CMU_BONE_ORDER: tuple[str, ...] = (
@@ -254,7 +254,9 @@ def _header_offset(head: bytes, skip: int) -> tuple[int, str] | None:
             return None  # the strict parser names the line
         line = raw.strip(b" \t")
         if line and not line.startswith(b"#"):
-            text = line.decode("utf-8", "surrogateescape")
+            if not line.isascii():
+                return None  # the strict parser judges it
+            text = line.decode("ascii")
             if text.startswith(":"):
                 unit = _unit_of(_header_key(text), unit)
             elif _is_frame_number(text) and raw[:1].isdigit():
@@ -486,7 +488,11 @@ def _parse_lines(lines: Iterable[str], layout: _Layout, path: str) -> tuple[np.n
         if not line or line[0] == "#":
             continue
         # str.split() splits on more than spaces and tabs, but not in ASCII text without control characters
-        tokens = line.split() if line.isascii() else split_tokens(line)
+        if line.isascii():
+            tokens = line.split()
+        else:
+            check_spaces(line, path=path, number=number)
+            tokens = split_tokens(line)
         head = tokens[0]
         is_frame = len(tokens) == 1 and head.isdigit() and head.isascii()
         if row is None and not is_frame:  # the header
@@ -551,7 +557,7 @@ def _numbers(tokens: list[str], skeleton: Skeleton, path: str, line: int) -> Non
     head = tokens[0]
     for dof, token in zip(skeleton.dof_of(head), tokens[1:]):
         what = f"{head}.{dof}"
-        if not NUMBER_RE.fullmatch(token):
+        if not NUMBER_RE.fullmatch(token) and not INFINITY_RE.fullmatch(token):
             raise ParseError(f"expected a number for {what}, got {quote(token)}", path=path, line=line)
         if math.isinf(float(token)):
             raise ParseError(
@@ -563,7 +569,7 @@ def _numbers(tokens: list[str], skeleton: Skeleton, path: str, line: int) -> Non
 
 
 def _looks_numeric(token: str) -> bool:
-    return NUMBER_RE.fullmatch(token) is not None or token.lower() in ("inf", "+inf", "-inf", "infinity")
+    return NUMBER_RE.fullmatch(token) is not None or INFINITY_RE.fullmatch(token) is not None or token[:1].isdigit()
 
 
 def bone_write_order(skeleton: Skeleton) -> tuple[str, ...]:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..core.errors import ParseError
 from ..core.skeleton import Bone, Root, Skeleton, Units
-from ._text import INTEGER_RE, check_line, encode_text, parse_number, quote, read_text, split_lines, split_tokens
+from ._text import INTEGER_RE, check_line, check_spaces, encode_text, parse_number, quote, read_text, split_lines, split_tokens
 
 _LIMIT_RE = re.compile(r"\(\s*([^\s()]+)\s+([^\s()]+)\s*\)")
 _VALID_DOF = {"rx", "ry", "rz", "tx", "ty", "tz", "l"}
@@ -51,6 +51,7 @@ def parse_asf(text: str, *, path: str = "<string>") -> Skeleton:
         line = " ".join(split_tokens(raw))
         if not line or line.startswith("#"):
             continue
+        check_spaces(line, path=path, number=number)
         if line.startswith(":"):
             key, _, rest = line[1:].partition(" ")
             key = key.lower()

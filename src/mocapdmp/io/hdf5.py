@@ -400,6 +400,8 @@ def read_skeleton(f: h5py.File, path: Path) -> Skeleton:
 def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
     """Store one motion under ``/<group>/<name>``."""
     check_motion_name(motion.name)
+    if np.isinf(motion.values).any():
+        raise DataError(f"motion {motion.name!r} holds infinite values; NaN marks a missing value, infinity nothing")
     parent = f[group] if group in f else f.create_group(group, track_order=True)
     g = parent.create_group(motion.name)
     n_frames, n_channels = motion.values.shape
@@ -447,7 +449,8 @@ def read_motion(g: h5py.Group, skeleton: Skeleton, path: Path) -> Motion:
             label=label or None, source=source or None, source_sha256=sha or None,
         )  # fmt: skip
     except MocapDmpError as exc:
-        raise FileFormatError(f"motion {g.name}: {exc.message}", path=path) from None
+        message = exc.message.removeprefix(f"motion {name!r}: ")
+        raise FileFormatError(f"motion {g.name}: {message}", path=path) from None
 
 
 def read_motions(f: h5py.File, path: Path, group: str = "motions") -> Dataset:
