@@ -22,3 +22,46 @@ def test_import_contracts_hold():
 def test_reading_a_file_does_not_import_torch():
     code = "import sys, mocapdmp.io, mocapdmp.core; assert 'torch' not in sys.modules and 'typer' not in sys.modules"
     assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0
+
+
+FILE_COMMANDS = {
+    "import-amc": ["import-amc", "{tiny_amc}", "--asf", "{tiny_asf}", "--fps", "30", "--out", "{tmp}/d.h5"],
+    "info": ["info", "{tmp}/d.h5"],
+    "info --json": ["info", "{tmp}/d.h5", "--json"],
+    "export-amc": ["export-amc", "{tmp}/d.h5", "--out", "{tmp}/o.amc", "--asf-out", "{tmp}/o.asf"],
+    "export-bvh --from-amc": ["export-bvh", "--from-amc", "{tiny_amc}", "--asf", "{tiny_asf}", "--fps", "30", "--out", "{tmp}/o.bvh"],
+}
+HEAVY = ("torch", "matplotlib", "scipy.signal", "scipy.interpolate", "scipy.stats")
+
+PROBE = """
+import atexit, sys
+def report():
+    heavy = sorted({m.split('.')[0] if m.split('.')[0] in ('torch', 'matplotlib') else '.'.join(m.split('.')[:2])
+                    for m in sys.modules if m.split('.')[0] in ('torch', 'matplotlib') or m.startswith('scipy.')})
+    sys.stderr.write('MODULES ' + ' '.join(heavy) + '\\n')
+atexit.register(report)
+sys.argv = ['mocapdmp', *sys.argv[1:]]
+from mocapdmp.cli import main
+main()
+"""
+
+
+def test_file_commands_import_no_torch_matplotlib_or_scipy_signal(tmp_path):
+    """Issue 15: commands that only read and write files start without the model stack."""
+    from .helpers import DATA
+
+    values = {"tiny_amc": DATA / "tiny.amc", "tiny_asf": DATA / "tiny.asf", "tmp": tmp_path}
+    for name, args in FILE_COMMANDS.items():
+        argv = [a.format(**values) for a in args]
+        proc = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True)
+        assert proc.returncode == 0, (name, proc.stderr)
+        loaded = proc.stderr.rsplit("MODULES", 1)[1].split()
+        assert not [m for m in loaded if m.startswith(HEAVY)], (name, loaded)
+
+
+def test_model_commands_still_find_their_services():
+    """The lazy services package resolves every public name, the model ones included."""
+    import mocapdmp.services as services
+
+    for name in services.__all__:
+        assert callable(getattr(services, name)) or isinstance(getattr(services, name), type), name

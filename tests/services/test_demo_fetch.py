@@ -74,13 +74,22 @@ def test_demo_on_cmu_files(cmu35, tmp_path):
 
 
 class Server:
-    """A local HTTP server serving the shared CMU-35 files in the database's layout."""
+    """A local HTTP server serving the shared CMU-35 files in the database's layout, or misbehaving.
+
+    Modes: ``ok``; ``drop`` (the first try of each file is cut halfway, with
+    the full Content-Length announced); ``html`` (200 and an HTML page for
+    every file); ``no-length`` (no Content-Length, and the first try of each
+    file is cut halfway); ``ranges`` (like ``drop``, but it serves byte
+    ranges); ``everything`` (200 and a valid trial for any trial number).
+    """
 
     def __init__(self, root: Path, mode: str = "ok") -> None:
-        self.root, self.mode, self.requests = root, mode, []
+        self.root, self.mode, self.requests, self.ranges = root, mode, [], []
         server = self
 
         class Handler(http.server.BaseHTTPRequestHandler):
+            protocol_version = "HTTP/1.0"
+
             def log_message(self, *args):  # quiet
                 pass
 
@@ -88,15 +97,40 @@ class Server:
                 server.requests.append(self.path)
                 name = self.path.rsplit("/", 1)[-1]
                 path = server.root / name
+                if server.mode == "everything" and name.endswith(".amc"):
+                    path = server.root / "30fps" / "35_17.amc"  # a short trial
+                if server.mode == "html":
+                    page = b"<!DOCTYPE html><html><body>Service temporarily unavailable</body></html>\n"
+                    self.send_response(200)
+                    self.send_header("Content-Type", "text/html")
+                    self.send_header("Content-Length", str(len(page)))
+                    self.end_headers()
+                    self.wfile.write(page)
+                    return
                 if not self.path.startswith("/subjects/35/") or not path.exists():
                     self.send_error(404)
                     return
                 data = path.read_bytes()
+                first = server.requests.count(self.path) == 1
+                wanted = self.headers.get("Range")
+                if server.mode == "ranges" and wanted:
+                    server.ranges.append(wanted)
+                    start = int(wanted.split("=")[1].rstrip("-"))
+                    if start >= len(data):
+                        self.send_error(416)
+                        return
+                    self.send_response(206)
+                    self.send_header("Content-Range", f"bytes {start}-{len(data) - 1}/{len(data)}")
+                    self.send_header("Content-Length", str(len(data) - start))
+                    self.end_headers()
+                    self.wfile.write(data[start:])
+                    return
                 self.send_response(200)
-                self.send_header("Content-Length", str(len(data)))
+                if server.mode != "no-length":
+                    self.send_header("Content-Length", str(len(data)))
                 self.end_headers()
-                drop = server.mode == "drop" and server.requests.count(self.path) == 1
-                self.wfile.write(data[: len(data) // 2] if drop else data)  # the first try is cut halfway
+                cut = server.mode in ("drop", "no-length", "ranges") and first
+                self.wfile.write(data[: len(data) // 2] if cut else data)  # the first try is cut halfway
 
         self.httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Handler)
         self.url = f"http://127.0.0.1:{self.httpd.server_address[1]}"
@@ -150,3 +184,85 @@ def test_fetch_404_and_cli(server, tmp_path):
     assert "free for research use" in r.stdout and "NSF EIA-0196217" in r.stdout
     r = run("fetch-cmu", 35, "--trials", "98", "--out", tmp_path / "cli", "--base-url", server.url)
     assert r.exit_code == 1 and "not on the server: 35_98.amc" in r.stderr
+
+
+@pytest.fixture()
+def serve(cmu35):
+    servers = []
+
+    def make(mode: str) -> Server:
+        servers.append(Server(cmu35, mode))
+        return servers[-1]
+
+    yield make
+    for s in servers:
+        s.close()
+
+
+def test_fetch_refuses_an_html_page(serve, tmp_path):
+    s = serve("html")
+    with pytest.raises(DownloadError, match=r"35.asf: the server sent something else than the file .*ASF"):
+        fetch_cmu(35, trials="1", out=tmp_path / "cmu", base_url=s.url, sleep=lambda _: None)
+    assert len(s.requests) == 1  # no retries for a complete body that is not the file
+    assert not (tmp_path / "cmu").exists()  # no empty folders left behind
+
+
+def test_fetch_detects_a_cut_without_content_length(serve, cmu35, tmp_path):
+    s = serve("no-length")
+    result = fetch_cmu(35, trials="1", out=tmp_path, base_url=s.url, sleep=lambda _: None)
+    assert sorted(result.downloaded) == ["35.asf", "35_01.amc"]
+    for name in ("35.asf", "35_01.amc"):
+        assert (tmp_path / "35" / name).read_bytes() == (cmu35 / name).read_bytes()
+
+
+def test_fetch_resumes_with_byte_ranges(serve, cmu35, tmp_path):
+    s = serve("ranges")
+    waits: list[float] = []
+    fetch_cmu(35, trials="1", out=tmp_path, base_url=s.url, sleep=waits.append)
+    for name in ("35.asf", "35_01.amc"):
+        size = (cmu35 / name).stat().st_size
+        assert (tmp_path / "35" / name).read_bytes() == (cmu35 / name).read_bytes()
+        assert f"bytes={size // 2}-" in s.ranges  # asked only for the rest
+    assert waits == [0.5, 0.5]
+
+
+@pytest.mark.parametrize("damage", ["[]", '{"files": []}', '{"files": {"35.asf": 12}}', "{not json", ""])
+def test_fetch_ignores_a_damaged_manifest(server, tmp_path, damage):
+    fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda _: None)
+    (tmp_path / "35" / "manifest.json").write_text(damage)
+    result = fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda _: None)
+    assert len(result.warnings) == 1 and "manifest.json is damaged" in result.warnings[0]
+    assert sorted(result.downloaded) == ["35.asf", "35_01.amc"]  # checked again, so fetched again
+    again = fetch_cmu(35, trials="1", out=tmp_path, base_url=server.url, sleep=lambda _: None)
+    assert again.warnings == [] and sorted(again.skipped) == ["35.asf", "35_01.amc"]
+    r = run("fetch-cmu", 35, "--trials", "1", "--out", tmp_path, "--base-url", server.url)
+    assert r.exit_code == 0 and "warning" not in r.stderr
+
+
+def test_fetch_probing_is_bounded(serve, tmp_path):
+    s = serve("everything")
+    result = fetch_cmu(35, out=tmp_path, base_url=s.url, sleep=lambda _: None)
+    assert len(result.downloaded) == 1 + 99 and len(s.requests) == 100  # trials 1-99, no more
+    assert "35_99.amc" in result.downloaded and not (tmp_path / "35" / "35_100.amc").exists()
+
+
+def test_fetch_probing_stops_after_a_run_of_misses(server, tmp_path):
+    result = fetch_cmu(35, out=tmp_path, base_url=server.url, sleep=lambda _: None)
+    assert result.downloaded == ["35.asf", "35_01.amc"]  # the shared folder holds trial 1 only
+    assert len(server.requests) == 2 + 3
+
+
+@pytest.mark.parametrize(("trials", "match"), [("1-100000000", "trial numbers go up to 99"), ("0", "go from 1"),
+                                                ("x", "expected trial numbers"), (",", "expected trial numbers")])  # fmt: skip
+def test_fetch_checks_trials_before_any_download(server, tmp_path, trials, match):
+    with pytest.raises(ConfigError, match=match):
+        fetch_cmu(35, trials=trials, out=tmp_path / "cmu", base_url=server.url, sleep=lambda _: None)
+    assert server.requests == [] and not (tmp_path / "cmu").exists()
+    r = run("fetch-cmu", 35, "--trials", trials, "--out", tmp_path / "cmu", "--base-url", server.url)
+    assert r.exit_code == 1 and r.stderr.count("\n") == 1 and not (tmp_path / "cmu").exists()
+
+
+def test_fetch_leaves_no_empty_folder(server, tmp_path):
+    with pytest.raises(DownloadError, match="is 36 a CMU subject"):
+        fetch_cmu(36, out=tmp_path / "a" / "b", base_url=server.url, sleep=lambda _: None)
+    assert list(tmp_path.iterdir()) == []

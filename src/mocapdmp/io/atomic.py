@@ -134,6 +134,8 @@ def writer_lock(path: str | os.PathLike[str], *, timeout: float | None = None) -
             with _held_guard:
                 _held[final] -= 1
         return
+    if not final.parent.is_dir():
+        raise MocapDmpError(f"folder {str(final.parent)!r} does not exist", path=final)
     lock = final.with_name(f".{final.name}.lock")
     wait = _lock_timeout() if timeout is None else timeout
     deadline = time.monotonic() + wait

@@ -1,0 +1,169 @@
+"""Real processes: concurrent writers, Ctrl-C at every stage of a command, the lock's timeout.
+
+Ctrl-C is delivered at a chosen stage deterministically: the child process
+runs the console script's entry point with an import hook (start-up) or a
+wrapped library function (the HDF5 write) that sends SIGINT to itself at
+that point.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from mocapdmp.io import read_dataset
+from mocapdmp.io.atomic import writer_lock
+
+from ..helpers import ROOT
+
+
+def big_amc(cmu35: Path, path: Path, copies: int) -> Path:
+    """35_01 repeated and renumbered (as benchmarks/amc_parse.py makes its input)."""
+    lines = (cmu35 / "35_01.amc").read_text().splitlines()
+    header = [ln for ln in lines if ln.startswith((":", "#"))]
+    frames: list[list[str]] = []
+    for ln in lines[len(header) :]:
+        if ln.strip().isdigit():
+            frames.append([])
+        else:
+            frames[-1].append(ln)
+    out, k = list(header), 1
+    for _ in range(copies):
+        for frame in frames:
+            out += [str(k), *frame]
+            k += 1
+    path.write_text("\n".join(out) + "\n")
+    return path
+
+
+def cli(args: list[object], *, before: str = "", env: dict[str, str] | None = None) -> subprocess.Popen:
+    """``mocapdmp ARGS`` in a child process, after the Python code ``before``."""
+    code = textwrap.dedent(before) + "\nimport sys\nsys.argv = ['mocapdmp', *sys.argv[1:]]\nfrom mocapdmp.cli import main\nmain()\n"
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        text=True, env={**os.environ, **(env or {})},
+    )  # fmt: skip
+
+
+def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=600)
+    return proc.returncode, out, err
+
+
+def test_concurrent_imports_keep_every_motion(cmu35, tmp_path):
+    asf = cmu35 / "35.asf"
+    a = big_amc(cmu35, tmp_path / "a.amc", 12)
+    b = big_amc(cmu35, tmp_path / "b.amc", 12)
+    h5 = tmp_path / "d.h5"
+    for round_ in range(3):
+        procs = [cli(["import-amc", f, "--asf", asf, "--fps", 120, "--out", h5, "--name", f"{f.stem}{round_}"]) for f in (a, b)]
+        results = [finish(p) for p in procs]
+        assert [r[0] for r in results] == [0, 0], results
+    assert sorted(read_dataset(h5).names) == sorted(f"{s}{r}" for s in "ab" for r in range(3))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.amc", "b.amc", "d.h5"]  # no lock or temporary file left
+
+
+def test_lock_timeout_is_one_line_and_changes_nothing(tiny_asf, tiny_amc, tmp_path):
+    h5 = tmp_path / "d.h5"
+    assert finish(cli(["import-amc", tiny_amc, "--asf", tiny_asf, "--fps", 30, "--out", h5]))[0] == 0
+    before = h5.read_bytes()
+    with writer_lock(h5):
+        code, _, err = finish(cli(["import-amc", tiny_amc, "--asf", tiny_asf, "--fps", 30, "--out", h5, "--name", "x"],
+                                  env={"MOCAPDMP_LOCK_TIMEOUT": "0.3"}))  # fmt: skip
+    assert code == 1 and err.count("\n") == 1, err
+    assert "another process is writing this file (waited 0.3 s for its lock .d.h5.lock)" in err
+    assert h5.read_bytes() == before
+
+
+HOOK = """
+import os, signal, sys
+class _Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == {module!r}:
+            sys.meta_path.remove(self)
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+sys.meta_path.insert(0, _Interrupt())
+"""
+
+WRAP = """
+import os, signal
+import {module} as _m
+_original = _m.{name}
+def _wrapped(*args, **kwargs):
+    for _ in range({times}):
+        os.kill(os.getpid(), signal.SIGINT)
+    {swallow}
+    return _original(*args, **kwargs)
+_m.{name} = _wrapped
+"""
+SWALLOW = "try:\n        return _original(*args, **kwargs)\n    except KeyboardInterrupt:\n        pass  # as h5py's callbacks do"
+
+
+@pytest.mark.parametrize(
+    ("stage", "before"),
+    [
+        ("start-up: importing typer", HOOK.format(module="typer")),
+        ("start-up: importing numpy", HOOK.format(module="numpy")),
+        ("typer parsing the options", HOOK.format(module="typer._adapters")),
+        ("the command: importing h5py", HOOK.format(module="h5py")),
+        ("the command: parsing the AMC", WRAP.format(module="mocapdmp.io.amc", name="_parse_block", times=1, swallow="")),
+        ("the HDF5 write", WRAP.format(module="mocapdmp.io.hdf5", name="write_motion", times=1, swallow="")),
+        ("the HDF5 write, swallowed", WRAP.format(module="mocapdmp.io.hdf5", name="write_motion", times=1, swallow=SWALLOW)),
+        ("the HDF5 write, twice", WRAP.format(module="mocapdmp.io.hdf5", name="write_motion", times=2, swallow="")),
+    ],
+)
+def test_ctrl_c_at_every_stage(cmu35, tmp_path, stage, before):
+    asf = cmu35 / "35.asf"
+    h5 = tmp_path / "d.h5"
+    assert finish(cli(["import-amc", cmu35 / "30fps" / "35_02.amc", "--asf", asf, "--fps", 30, "--out", h5]))[0] == 0
+    kept = h5.read_bytes()
+    code, out, err = finish(cli(["import-amc", cmu35 / "35_01.amc", "--asf", asf, "--fps", 120, "--out", h5], before=before))
+    assert code == 130, (stage, code, out, err)
+    assert err == "error: interrupted; no file was changed\n", (stage, err)
+    assert h5.read_bytes() == kept
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.h5"]
+
+
+def test_ctrl_c_twice_while_a_checkpoint_is_written_keeps_it(cmu35, tmp_path):
+    """The second Ctrl-C of a training run arrives while its checkpoint is written: it is finished."""
+    out = tmp_path / "m.h5"
+    before = WRAP.format(module="mocapdmp.io.checkpoint", name="write_skeleton", times=2, swallow="")
+    code, _, err = finish(cli(["train", cmu35 / "30fps" / "35_17.amc", "--asf", cmu35 / "35.asf", "--fps", 30,
+                               "--model", "dmp", "--basis", 5, "--out", out], before=before))  # fmt: skip
+    assert code == 130 and err.count("\n") == 1 and f"{out} was written in full" in err, err
+    from mocapdmp.io import read_checkpoint
+
+    assert read_checkpoint(out).kind == "dmp"
+
+
+def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
+    """Ctrl-C from the terminal at several moments: each run ends in 0 or 130, one line, the file whole."""
+    asf = cmu35 / "35.asf"
+    big = big_amc(cmu35, tmp_path / "big.amc", 30)
+    h5 = tmp_path / "d.h5"
+    assert finish(cli(["import-amc", cmu35 / "30fps" / "35_02.amc", "--asf", asf, "--fps", 30, "--out", h5]))[0] == 0
+    import time
+
+    codes = []
+    for k, delay in enumerate((0.3, 0.6, 1.0, 1.5, 2.5)):
+        kept = h5.read_bytes()
+        proc = cli(["import-amc", big, "--asf", asf, "--fps", 120, "--out", h5, "--name", f"m{k}"])
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        code, _, err = finish(proc)
+        codes.append(code)
+        assert "Traceback" not in err and err.count("\n") <= 1, err
+        names = read_dataset(h5).names
+        if code == 130:
+            assert err.startswith("error: interrupted") and h5.read_bytes() == kept
+        else:
+            assert code == 0 and f"m{k}" in names, (code, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.amc", "d.h5"]
+    assert 130 in codes
