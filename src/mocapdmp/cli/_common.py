@@ -104,6 +104,9 @@ def unexpected_message(exc: BaseException) -> str:
 @contextlib.contextmanager
 def user_errors() -> Iterator[None]:
     """Map every failure to one line and an exit code (see the module docstring)."""
+    from ..io.atomic import written
+
+    written.clear()  # what this command writes (the CLI may run several in one process, as tests do)
     try:
         yield
     except (typer.Exit, typer.Abort, SystemExit):

@@ -148,7 +148,8 @@ class _FileSource:
             raise open_error(self.path, exc) from None
 
     def chunks(self) -> Iterator[bytes]:
-        digest = hashlib.sha256()
+        """The file's bytes in chunks; the first pass that reads them all sets :attr:`sha256`."""
+        digest = hashlib.sha256() if self.sha256 is None else None
         with self._open() as fh:
             while True:
                 try:
@@ -157,9 +158,11 @@ class _FileSource:
                     raise open_error(self.path, exc) from None
                 if not chunk:
                     break
-                digest.update(chunk)
+                if digest is not None:
+                    digest.update(chunk)
                 yield chunk
-        self.sha256 = digest.hexdigest()
+        if digest is not None:
+            self.sha256 = digest.hexdigest()
 
     def lines(self) -> Iterator[str]:
         with self._open() as fh, io.TextIOWrapper(fh, encoding="utf-8", errors="surrogateescape", newline="\n") as text:

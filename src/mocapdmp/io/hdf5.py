@@ -52,8 +52,8 @@ from .atomic import atomic_path, writer_lock
 DATASET_FORMAT = "mocapdmp.dataset"
 DATASET_SCHEMA = 1
 CREATED_BY = f"mocapdmp {__version__}"
-VALUES_COMPRESSION = 4
-"""gzip level of motion values (shuffled first): level 4 is within 2% of level 9's size on CMU data."""
+VALUES_COMPRESSION = 1
+"""gzip level of motion values (shuffled first): on CMU data level 1 writes 20% faster than level 4 for 1% more bytes."""
 
 _STR = h5py.string_dtype("utf-8")
 _MAX_TEXT_BYTES = 64 << 20  # an ASF or a config: far below this
