@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -71,19 +72,25 @@ main()
 """
 
 
-def run_once(argv: list[str], env: dict[str, str], remove: Path | None = None) -> tuple[float, int]:
-    """Wall seconds and peak resident memory (bytes; 0 where the process does not report it) of one process."""
+def run_once(argv: list[str], env: dict[str, str], remove: Path | None = None) -> tuple[float, float, int]:
+    """Wall seconds, CPU seconds (user + system) and peak resident memory (bytes; 0 if not reported) of one process."""
     if remove is not None and remove.exists():
         remove.unlink()
     start = time.perf_counter()
-    proc = subprocess.run(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    _, err = proc.communicate()
     seconds = time.perf_counter() - start
-    err = proc.stderr
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = usage.ru_utime + usage.ru_stime - _cpu_before[0]
+    _cpu_before[0] = usage.ru_utime + usage.ru_stime
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(argv[:4])}... failed ({proc.returncode}): {err}")
     peak = [line for line in err.splitlines() if line.startswith("PEAK_KB ")]
     rss = int(peak[-1].split()[1]) * 1024 if peak else 0
-    return seconds, rss
+    return seconds, cpu, rss
+
+
+_cpu_before = [0.0]  # children's CPU time so far: each run's is the difference
 
 
 def main() -> None:
@@ -116,11 +123,13 @@ def main() -> None:
             jobs[f"small {k}"] = ([py, "-c", CLI, "import-amc", str(small), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
             jobs[f"big {k}"] = ([py, "-c", CLI, "import-amc", str(big), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
         best: dict[str, tuple[float, int]] = {}
+        cpu: dict[str, float] = {}
         for _ in range(args.repeats):
             for name, (argv, env, remove) in jobs.items():
-                seconds, rss = run_once(argv, env, remove)
+                seconds, used, rss = run_once(argv, env, remove)
                 s0, r0 = best.get(name, (float("inf"), 1 << 62))
                 best[name] = (min(s0, seconds), min(r0, rss))
+                cpu[name] = min(cpu.get(name, float("inf")), used)
     array_mb = 35_800 * 62 * 8 / 1e6
     bare = best["bare"][0]
     line = best["line reader"][0]
@@ -131,8 +140,10 @@ def main() -> None:
         rows.append(
             [
                 k,
-                f"{small_s:.2f} s ({small_s / bare:.1f}x the bare import)",
-                f"{big_s:.2f} s ({line / big_s:.2f}x faster than the line reader)",
+                f"{small_s:.2f} s ({small_s / bare:.1f}x the bare import); CPU {cpu[f'small {k}']:.2f} s "
+                f"({cpu[f'small {k}'] / cpu['bare']:.1f}x)",
+                f"{big_s:.2f} s ({line / big_s:.2f}x faster than the line reader); CPU {cpu[f'big {k}']:.2f} s "
+                f"({cpu['line reader'] / cpu[f'big {k}']:.2f}x)",
                 f"{big_rss / 1e6:.0f} MB; {(big_rss - small_rss) / 1e6:.0f} MB above the baseline = "
                 f"{(big_rss - small_rss) / 1e6 / array_mb:.1f}x the array",
             ]
@@ -142,9 +153,11 @@ def main() -> None:
         [
             "## Start-up, whole-process import and peak memory",
             f"`benchmarks/startup.py`, {today()}, {machine()}; whole run {elapsed:.0f} s.",
-            f"Fresh processes, best of {args.repeats} runs each (the commands take turns). Anchors: "
-            f"`python -c \"import numpy, h5py\"` {bare:.2f} s; the plain line reader on the 28 MB AMC "
-            f"({len(data) / 1e6:.1f} MB, 35,800 frames) {line:.2f} s. Memory is the peak resident size; the "
+            f"Fresh processes, best of {args.repeats} runs each (the commands take turns); wall time, and CPU time "
+            f"(user + system, which a busy machine inflates less). Anchors: `python -c \"import numpy, h5py\"` "
+            f"{bare:.2f} s (CPU {cpu['bare']:.2f} s); the plain line reader on the 28 MB AMC ({len(data) / 1e6:.1f} MB, "
+            f"35,800 frames) {line:.2f} s (CPU {cpu['line reader']:.2f} s); load average when the run ended "
+            f"{os.getloadavg()[0]:.1f}. Memory is the peak resident size; the "
             f"baseline is the same command importing 35_01.amc; the array is {array_mb:.1f} MB.",
             table(
                 ["code", "import-amc 35_01.amc (goal <= 2x)", "import-amc 28 MB (goal >= 1.5x)", "peak memory, 28 MB (goal <= 5x)"],
