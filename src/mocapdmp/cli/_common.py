@@ -29,23 +29,20 @@ if TYPE_CHECKING:
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-class _LazyConsole:
-    """A rich Console made on first use, so commands that print plain lines never import rich."""
+def __getattr__(name: str) -> Any:
+    """``out`` and ``err``, rich Consoles made on first use: commands that print plain lines never import rich."""
+    if name in ("out", "err"):
+        from rich.console import Console
 
-    def __init__(self, stderr: bool) -> None:
-        self._stderr = stderr
-        self._console: Console | None = None
-
-    def __getattr__(self, name: str) -> Any:
-        if self._console is None:
-            from rich.console import Console
-
-            self._console = Console(stderr=self._stderr, highlight=False, soft_wrap=True)
-        return getattr(self._console, name)
+        console = Console(stderr=name == "err", highlight=False, soft_wrap=True)
+        globals()[name] = console
+        return console
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-out: Console = _LazyConsole(stderr=False)  # type: ignore[assignment]
-err: Console = _LazyConsole(stderr=True)  # type: ignore[assignment]
+if TYPE_CHECKING:
+    out: Console
+    err: Console
 
 reported = False
 """Whether a command already printed its one error line (see :func:`main` in ``app``)."""
@@ -63,7 +60,7 @@ def error_line(message: str) -> None:
     text = f"error: {' '.join(message.split())}"  # one line, whatever the message holds
     try:
         if sys.stderr.isatty():
-            err.print(text, style="bold red", markup=False)
+            __getattr__("err").print(text, style="bold red", markup=False)
         else:
             sys.stderr.write(text + "\n")
             sys.stderr.flush()

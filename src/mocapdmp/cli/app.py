@@ -10,7 +10,7 @@ import typer
 
 from .. import __version__
 from . import _common
-from ._common import command, error_line, interrupted_message, out, print_json, say, unexpected_message
+from ._common import command, error_line, interrupted_message, print_json, say, unexpected_message
 
 app = typer.Typer(
     name="mocapdmp",
@@ -80,6 +80,7 @@ def info_cmd(
     from rich.table import Table
 
     from ..services import dataset_info
+    from ._common import out
 
     info = dataset_info(file)
     if json_out:

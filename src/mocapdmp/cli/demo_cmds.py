@@ -7,7 +7,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from ._common import command, err, out, say
+from ._common import command, say
 from .app import ForceOption, app
 
 
@@ -30,6 +30,7 @@ def demo_cmd(
     from rich.table import Table
 
     from ..services.demo import run_demo
+    from ._common import err, out
 
     report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force, quick=quick,
                       progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
@@ -57,6 +58,7 @@ def fetch_cmu_cmd(
 ) -> None:
     """Download a subject's ASF and AMC files from the CMU Graphics Lab Motion Capture Database."""
     from ..services.fetch import ACKNOWLEDGEMENT, TERMS, fetch_cmu
+    from ._common import err
 
     say(TERMS)
     result = fetch_cmu(subject, trials=trials, out=out_dir, base_url=base_url, retries=retries,

@@ -83,6 +83,9 @@ def deferred_interrupts(*, escalate: bool = False) -> Iterator[DeferredInterrupt
         yield state
         return
     previous = signal.getsignal(signal.SIGINT)
+    if previous is signal.SIG_IGN:  # Ctrl-C is ignored (nohup, a background job): nothing to defer
+        yield state
+        return
     if isinstance(previous, _Recorder):
         yield previous.state
         return
