@@ -42,7 +42,10 @@ FAULTS: list[tuple[str, str, list[str]]] = [
         "does not lose it.",
         ["tests/cli/test_processes.py::test_ctrl_c_at_every_stage",
          "tests/cli/test_processes.py::test_ctrl_c_twice_while_a_checkpoint_is_written_keeps_it",
-         "tests/io/test_hdf5.py::test_interrupted_write_leaves_old_file"],
+         "tests/io/test_hdf5.py::test_interrupted_write_leaves_old_file",
+         "tests/io/test_atomic.py::test_rollback_keeps_the_old_file",
+         "tests/io/test_atomic.py::test_finish_writes_in_full_then_says_so",
+         "tests/io/test_atomic.py::test_ignored_sigint_stays_ignored"],
     ),
     (
         "A process killed during a write (kill -9, power loss)",
