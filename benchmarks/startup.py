@@ -18,7 +18,7 @@ The CLI runs as the console script does (``from mocapdmp.cli import main;
 main()``) from ``--src`` (default: this checkout); ``--before SRC`` measures
 another checkout in the same rounds, for a before/after table.
 
-    python benchmarks/startup.py [--repeats 7] [--before /path/to/old/src] [--no-write]
+    python benchmarks/startup.py [--repeats 7] [--before /path/to/old/src --before-label COMMIT] [--no-write]
 
 About 1-2 minutes on 2 cores (twice that with --before).
 """
@@ -98,6 +98,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--src", type=Path, default=ROOT / "src", help="the mocapdmp source tree to measure")
     parser.add_argument("--before", type=Path, default=None, help="another source tree, measured alike")
+    parser.add_argument("--before-label", default="before", help="its name in the table, e.g. a commit")
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     args = parser.parse_args()
     t_all = time.perf_counter()
@@ -112,7 +113,7 @@ def main() -> None:
         reader = tmp / "line_reader.py"
         reader.write_text(LINE_READER)
         out = tmp / "out.h5"
-        trees = {"now": args.src} | ({"before": args.before} if args.before else {})
+        trees = {"now": args.src} | ({args.before_label: args.before} if args.before else {})
         envs = {k: {**os.environ, "PYTHONPATH": str(v)} for k, v in trees.items()}
         plain = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         jobs: dict[str, tuple[list[str], dict[str, str], Path | None]] = {
