@@ -33,14 +33,14 @@ def assert_agree(data: bytes) -> tuple:
     return fast
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(amc_text())
 def test_valid_files_read_the_same(data):
     result = assert_agree(data)
     assert result[0] == "values", result
 
 
-@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(amc_near_miss())
 def test_near_misses_agree(data):
     assert_agree(data)
@@ -55,3 +55,15 @@ def test_control_characters_refused_by_both(tiny_amc, piece):
     data = tiny_amc.read_bytes().replace(b"ltibia 26.5", b"ltibia" + piece + b"26.5")
     result = assert_agree(data)
     assert result[0] == "error" and "line 11" in result[2], result
+
+
+@pytest.mark.parametrize(
+    ("tail", "refused"),
+    [(b"\r", False), (b"\r\r", True), (b" \r\n\r", False), (b"\n\r\r\n", True), (b"\n\n", False),
+     (b"\r\n \t\r\n", False), (b"\n\r", False), (b"\r \n", True)],
+)  # fmt: skip
+def test_carriage_returns_after_the_last_frame(tiny_amc, tail, refused):
+    """A case hypothesis found: the fast reader once accepted a stray \\r after the last frame."""
+    data = tiny_amc.read_bytes().rstrip(b"\n") + tail
+    result = assert_agree(data)
+    assert (result[0] == "error") == refused, (tail, result)

@@ -377,6 +377,9 @@ def _parse_fast(source: _Source, offset: int, body_newlines: int, layout: _Layou
             return None
         carry = carry[cut:]
     tail = carry.rstrip(b" \t\r\n")
+    rest = carry[len(tail) :] + (b"" if carry.endswith(b"\n") else b"\n")
+    if rest.count(b"\r") != rest.count(b"\r\n"):
+        return None  # a carriage return that ends no line, after the last frame
     if tail:
         tail += b"\n"
         newlines = np.flatnonzero(np.frombuffer(tail, dtype=np.uint8) == 10)
