@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -137,10 +138,26 @@ def export_amc_cmd(
         say(f"wrote {result.asf}")
 
 
+def only_the_command(argv: list[str]) -> typer.Typer:
+    """The app with just the command ``argv`` names (all of them for ``--help``, a typo, or none).
+
+    Typer builds every registered command's parameters (with a pydantic
+    adapter each) before it runs one; building only the one asked for keeps
+    a command that reads and writes a file quick to start.
+    """
+    names = {info.name for info in app.registered_commands}
+    wanted = next((a for a in argv if not a.startswith("-")), None)
+    if wanted not in names:
+        return app
+    single = copy.copy(app)
+    single.registered_commands = [info for info in app.registered_commands if info.name == wanted]
+    return single
+
+
 def run() -> None:
     """Run the app on ``sys.argv``: every failure outside a command body is one line too."""
     try:
-        app()
+        only_the_command(sys.argv[1:])()
     except SystemExit as exc:
         if exc.code == 130 and not _common.reported:  # Ctrl-C while typer parsed the command line
             error_line(interrupted_message())

@@ -6,7 +6,6 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.table import Table
 
 from ..core.options import split_pairs
 from ..models.reconstruction import DEFAULT_METHOD
@@ -90,6 +89,8 @@ def evaluate_cmd(
         print_json(result.to_json())
         return
     show_notes(result.notes)
+    from rich.table import Table
+
     table = Table("motion", "label", "frames", "mean RMSE (deg)", "max RMSE (deg)", "worst channel", title=f"{model_path} ({model.kind})")
     for s in result.motions:
         worst = max(s.rmse_deg, key=s.rmse_deg.__getitem__)
@@ -275,6 +276,8 @@ def reconstruct_cmd(
         f"({len(result.missing)} channels missing in frames {a}:{b})"
     )
     if result.rmse is not None:
+        from rich.table import Table
+
         table = Table("channel", "RMSE", "unit", title=f"{motion.name}: error over the missing part")
         for c, v in result.rmse.items():
             table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else "skeleton length units")

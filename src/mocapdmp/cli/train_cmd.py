@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
-from rich.markup import escape
 
 from ..core.errors import ConfigError
 from ..core.options import coerce, optional_inner, split_pairs
@@ -25,6 +24,11 @@ from .app import ForceOption, app
 from .models_cmds import AsfOption, FpsInOption, InputsArg, show_notes, split_names
 
 PREFIX = "set_"
+
+
+def escape(text: str) -> str:
+    """Square brackets as text, not rich markup (``rich.markup.escape``, without importing rich)."""
+    return text.replace("[", "\\[")
 
 
 def _help(s: Setting) -> str:

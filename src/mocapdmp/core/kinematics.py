@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .errors import DataError
 from .motion import Motion
@@ -73,6 +72,8 @@ def euler_matrix(angles_deg: np.ndarray, order: str) -> np.ndarray:
     """
     angles = np.asarray(angles_deg, dtype=np.float64)
     shape = angles.shape[:-1]
+    from scipy.spatial.transform import Rotation  # scipy.spatial loads slowly: only when poses are computed
+
     r = Rotation.from_euler(order.lower(), angles.reshape(-1, 3), degrees=True)
     return r.as_matrix().reshape(shape + (3, 3))
 

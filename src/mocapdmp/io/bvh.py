@@ -47,7 +47,6 @@ from os import PathLike
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from ..core.errors import ConfigError, DataError, ParseError
 from ..core.kinematics import local_rotations
@@ -696,6 +695,8 @@ def _format_bvh_from_asf(motion: Motion, *, scale: float) -> str:
     columns.append(trans + rest)  # position channels replace the OFFSET
     for name in channel_joints:
         R = local[:, index[name]]
+        from scipy.spatial.transform import Rotation  # loaded only when a BVH is written from ASF
+
         columns.append(Rotation.from_matrix(R).as_euler(BVH_ORDER, degrees=True))
     data = np.concatenate(columns, axis=1)
     return "\n".join(lines) + "\n" + _frames_text(data, motion.fps, "\n")
@@ -765,6 +766,8 @@ class RawBVH:
                     rot_cols.append(col)
                 col += 1
             if rot_axes:
+                from scipy.spatial.transform import Rotation
+
                 local = Rotation.from_euler(rot_axes, self.motion[:, rot_cols], degrees=True).as_matrix()
             if p < 0:
                 pos[:, j] = trans

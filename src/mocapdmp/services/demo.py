@@ -78,7 +78,8 @@ def run_demo(
     """
     from .dataset import export_amc, import_amc
     from .figures import PLOTS, PlotRequest, plot_to_file, render_to_file
-    from .models import evaluate, export_bvh, generate_to_file, interpolate_to_file, load_model, train_to_file
+    from .export import export_bvh
+    from .models import evaluate, generate_to_file, interpolate_to_file, load_model, train_to_file
     from .reconstruct import reconstruct_to_file
 
     say = progress or (lambda _msg: None)

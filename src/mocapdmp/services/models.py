@@ -16,7 +16,7 @@ from ..core.errors import ConfigError
 from ..core.motion import Motion
 from ..core.progress import Progress
 from ..io import read_checkpoint, write_checkpoint
-from ..io.atomic import check_writable
+from ..io.atomic import check_writable, deferred_interrupts
 from ..core.skeleton import is_rotation
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
 from ..models.generation import Blend, GoalSolution, State, blend, last_pose, solve_goal, start_state
@@ -88,7 +88,8 @@ def train_to_file(
     t = time.perf_counter()
     model = train(data, config, progress, resume)
     seconds = time.perf_counter() - t
-    write_checkpoint(path, model.to_checkpoint(), force=force)
+    with deferred_interrupts():  # a second Ctrl-C while the checkpoint is built and written must not lose it
+        write_checkpoint(path, model.to_checkpoint(), force=force)
     return TrainResult(model=model, path=path, seconds=seconds)
 
 
@@ -316,31 +317,3 @@ def interpolate_to_file(
     values = model.decode(b.z)
     motion = model.complete(values, b.from_label, name=name or f"{b.from_label}-to-{b.to_label}", fps=b.fps, fill=b.fill)
     return InterpolateResult(motion=motion, path=write_motion_output(motion, out, force=force), blend=b)
-
-
-@dataclass(frozen=True)
-class BVHResult:
-    path: Path
-    frames: int
-    fps: float
-    scale: float
-
-
-def export_bvh(
-    motion: Motion, out: str | PathLike[str], *, scale: float | str = 1.0, force: bool = False
-) -> BVHResult:
-    """Write a complete motion as BVH; ``scale`` a factor on lengths, or ``metres``."""
-    from ..io.bvh import metres_per_unit, write_bvh
-
-    if isinstance(scale, str):
-        if scale not in ("metres", "meters"):
-            try:
-                scale = float(scale)
-            except ValueError:
-                raise ConfigError(f"--scale: expected a number or 'metres', got {scale!r}") from None
-        else:
-            scale = metres_per_unit(motion.skeleton.units.length)
-    if not np.isfinite(scale) or scale <= 0:
-        raise ConfigError(f"--scale must be positive, got {scale}")
-    path = write_bvh(motion, out, scale=float(scale), force=force)
-    return BVHResult(path=path, frames=motion.n_frames, fps=motion.fps, scale=float(scale))
