@@ -2,23 +2,46 @@
 
 Every experiment of the thesis this project starts from, rerun with
 mocapdmp on ../shared/data/cmu35 (35_01 at 120 fps unless said; latent 5;
-40 bases), with a plain verdict per claim. Every number in the report comes
-from the run that writes it.
+40 bases), each model trained once per seed, with a verdict per claim that
+the numbers decide: ``confirmed``, ``contradicted``, ``inconclusive``, or
+``partly confirmed`` when a claim's parts go different ways. Every number
+and every sentence of evidence in the report comes from the run that writes
+it.
 
     python benchmarks/reproduce.py [--quick] [--out DIR]
 
-``--quick`` (what the tests run) uses few training steps: its verdicts are
-about the code path, not the science.
+``--quick`` (what the tests run) uses a handful of training steps, two seeds
+and a few trials: it runs every experiment's code path, and its verdicts are
+about the code, not the science.
+
+How a verdict is decided
+------------------------
+A comparison of two errors is paired by seed: ``d`` = the difference per
+seed, ``m`` its mean and ``h`` the half-width of its 95% t-interval. The
+difference counts when ``|m|`` exceeds the margin ``max(tolerance, h)``;
+the tolerance is 5% of the larger mean error (at least 0.01 degrees), or
+10% for training times. A claimed difference that the interval puts inside
+the tolerance (``|m| + h < tolerance``) is contradicted as "equal within the
+tolerance"; anything else is inconclusive. Claims about the size of one
+number ("has no effect", "works") use stated thresholds on the interval of
+the mean. A claim with several parts is confirmed when every part is,
+contradicted when some part is and none is confirmed, partly confirmed when
+parts go both ways, and inconclusive otherwise.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -33,30 +56,352 @@ from mocapdmp.services import evaluate, train  # noqa: E402
 from mocapdmp.services.figures import PlotRequest, plot_to_file, render_to_file  # noqa: E402
 from mocapdmp.services.reconstruct import reconstruct  # noqa: E402
 
-SEED = 0
-DEPTHS = [(50, 5), (36, 5), (36, 20, 5), (60, 42, 25, 5), (60, 42, 36, 20, 12, 5)]
-WALKS_8 = [2, 3, 4, 5, 6, 7, 8, 9]
-RUNS_8 = [17, 19, 20, 21, 22, 23, 24, 25]
+# -- verdicts ------------------------------------------------------------------------------------
+
+CONFIRMED, CONTRADICTED, INCONCLUSIVE, PARTLY = "confirmed", "contradicted", "inconclusive", "partly confirmed"
+OUTCOMES = (CONFIRMED, CONTRADICTED, INCONCLUSIVE, PARTLY)
+CONFIDENCE = 0.95
+REL_TOL = 0.05  # errors: a difference below 5% of the larger mean does not count
+ABS_TOL = 0.01  # degrees: nor one below this
+TIME_TOL = 0.10  # training times: 10%
+BASIC_WORKS_DEG, BASIC_FAILS_DEG = 1.0, 2.0  # experiment 4: a per-joint DMP "works" below 1 degree, fails above 2
+GOAL_ASKED_DEG = 20.0  # experiment 7: the knee bent 20 degrees more at the goal
+NO_EFFECT, AN_EFFECT = 0.25, 0.5  # ... "no effect" below a quarter of that, an effect above half
+LATENT_WORKS_DEG, LATENT_NO_EFFECT_DEG = 1.0, 0.25  # ... a latent goal shift "works" above 1 degree RMS change
+SOLVED_DEG = 1.0  # ... a solved goal matches its request within 1 degree
+SCALE_HELD = 0.5  # experiment 10: the code "kept its scale" when its spread did not fall below half of mu 0's
 
 
-class Report:
-    def __init__(self, out: Path, quick: bool) -> None:
-        self.out, self.quick = out, quick
-        self.parts: list[str] = []
-        self.verdicts: list[tuple[str, str, str]] = []
-        (out / "reproduction").mkdir(parents=True, exist_ok=True)
+def half_width(d: Sequence[float]) -> float:
+    """Half-width of the 95% t-interval of the mean of ``d``; inf with fewer than two values."""
+    a = np.asarray(d, dtype=float)
+    if a.size < 2:
+        return math.inf
+    return float(stats.t.ppf(0.5 + CONFIDENCE / 2, a.size - 1) * a.std(ddof=1) / math.sqrt(a.size))
 
-    def section(self, title: str, *blocks: str) -> None:
-        self.parts.append("\n\n".join([f"## {title}", *blocks]))
 
-    def verdict(self, claim: str, verdict: str, evidence: str) -> str:
-        self.verdicts.append((claim, verdict, evidence))
-        return f"**Verdict: {verdict}.** {evidence}"
+def error_tol(*groups: Sequence[float]) -> float:
+    """The tolerance of an error comparison: 5% of the larger mean, at least 0.01 degrees."""
+    return max(ABS_TOL, REL_TOL * max(float(np.mean(g)) for g in groups))
 
-    def figure(self, kind: str, model, motions, name: str, **kw) -> str:  # type: ignore[no-untyped-def]
-        path = self.out / "reproduction" / f"{name}.png"
-        plot_to_file(kind, PlotRequest(model=model, model_name=name, motions=tuple(motions), **kw), path, force=True)
-        return f"![{name}](reproduction/{path.name})"
+
+def num(x: float, digits: int = 3) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def pm(values: Sequence[float], digits: int = 3) -> str:
+    """Mean over seeds, with their standard deviation when there are several."""
+    a = np.asarray(values, dtype=float)
+    if a.size < 2:
+        return num(float(a.mean()), digits)
+    return f"{a.mean():.{digits}f} ± {a.std(ddof=1):.{digits}f}"
+
+
+@dataclass(frozen=True)
+class Part:
+    """One checked part of a claim: what it says, how it came out, and the numbers behind it."""
+
+    claim: str
+    outcome: str
+    detail: str
+
+    def text(self) -> str:
+        return f"{self.claim}: {self.outcome} ({self.detail})"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    claim: str
+    outcome: str
+    evidence: str
+
+
+def lower(claim: str, x: Sequence[float], y: Sequence[float], *, tol: float | None = None, digits: int = 3) -> Part:
+    """Part for "x is lower than y", paired by seed (see the module docstring)."""
+    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if xa.shape != ya.shape:
+        raise ValueError(f"paired values need one shape, got {xa.shape} and {ya.shape}")
+    tol = error_tol(xa, ya) if tol is None else tol
+    d = ya - xa
+    m, h = float(d.mean()), half_width(d)
+    margin = max(tol, h)
+    if m > margin:
+        outcome, how = CONFIRMED, "lower by more than the margin"
+    elif m < -margin:
+        outcome, how = CONTRADICTED, "higher by more than the margin"
+    elif abs(m) + h < tol:
+        outcome, how = CONTRADICTED, "equal within the tolerance"
+    else:
+        outcome, how = INCONCLUSIVE, "the difference does not exceed the margin"
+    detail = (f"{pm(xa, digits)} against {pm(ya, digits)}, difference {m:+.{digits}f} ± {num(h, digits)} "
+              f"over {d.size} seed{'s' if d.size != 1 else ''}, margin {num(margin, digits)}: {how}")  # fmt: skip
+    return Part(claim, outcome, detail)
+
+
+def not_higher(claim: str, x: Sequence[float], y: Sequence[float], *, tol: float, digits: int = 2) -> Part:
+    """Part for "x is not higher than y by more than ``tol``", paired by seed."""
+    d = np.asarray(x, dtype=float) - np.asarray(y, dtype=float)
+    m, h = float(d.mean()), half_width(d)
+    if m + h < tol:
+        outcome, how = CONFIRMED, "within the tolerance"
+    elif m - h > tol:
+        outcome, how = CONTRADICTED, "higher by more than the tolerance"
+    else:
+        outcome, how = INCONCLUSIVE, "the interval straddles the tolerance"
+    detail = (f"{pm(x, digits)} against {pm(y, digits)}, excess {m:+.{digits}f} ± {num(h, digits)}, "
+              f"tolerance {tol:.{digits}f}: {how}")  # fmt: skip
+    return Part(claim, outcome, detail)
+
+
+def small(claim: str, values: Sequence[float], *, ok: float, bad: float, exact: bool = False, digits: int = 2) -> Part:
+    """Part for "the value is small": confirmed below ``ok``, contradicted above ``bad`` (95% interval).
+
+    ``exact``: the value has no seed-to-seed spread (a deterministic computation).
+    """
+    a = np.asarray(values, dtype=float)
+    m, h = float(a.mean()), 0.0 if exact else half_width(a)
+    if m + h < ok:
+        outcome = CONFIRMED
+    elif m - h > bad:
+        outcome = CONTRADICTED
+    else:
+        outcome = INCONCLUSIVE
+    spread = "" if exact else f" ± {num(h, digits)}"
+    return Part(claim, outcome, f"{m:.{digits}f}{spread}; below {ok:g} confirms, above {bad:g} contradicts")
+
+
+def large(claim: str, values: Sequence[float], *, ok: float, bad: float, digits: int = 2) -> Part:
+    """Part for "the value is large": confirmed above ``ok``, contradicted below ``bad`` (95% interval)."""
+    a = np.asarray(values, dtype=float)
+    m, h = float(a.mean()), half_width(a)
+    outcome = CONFIRMED if m - h > ok else CONTRADICTED if m + h < bad else INCONCLUSIVE
+    return Part(claim, outcome, f"{m:.{digits}f} ± {num(h, digits)}; above {ok:g} confirms, below {bad:g} contradicts")
+
+
+def combine(outcomes: Iterable[str]) -> str:
+    """A claim's outcome from its parts' (see the module docstring)."""
+    got = list(outcomes)
+    if not got:
+        raise ValueError("a claim needs at least one part")
+    if all(o == CONFIRMED for o in got):
+        return CONFIRMED
+    if CONTRADICTED in got:
+        return PARTLY if CONFIRMED in got else CONTRADICTED
+    return INCONCLUSIVE
+
+
+def verdict(claim: str, parts: Sequence[Part], summary: str = "") -> Verdict:
+    outcome = combine(p.outcome for p in parts)
+    body = "; ".join(p.text() for p in parts)
+    return Verdict(claim, outcome, (summary + " " if summary else "") + body + ".")
+
+
+def layers_name(layers: Sequence[int]) -> str:
+    return "[" + ",".join(map(str, layers)) + "]"
+
+
+REF = (60, 42, 25, 5)
+
+
+def verdict_depth(
+    rmse: dict[tuple[int, ...], Sequence[float]], secs: dict[tuple[int, ...], Sequence[float]], deepest: tuple[int, ...]
+) -> Verdict:
+    """Experiment 1: REF reconstructs better than every other depth; the deepest is slower and worse."""
+    parts = [lower(f"{layers_name(REF)} below {layers_name(k)}", rmse[REF], v) for k, v in rmse.items() if k != REF]
+    parts.append(lower(f"{layers_name(deepest)} slower than {layers_name(REF)} (s)", secs[REF], secs[deepest],
+                       tol=TIME_TOL * max(np.mean(secs[REF]), np.mean(secs[deepest])), digits=1))  # fmt: skip
+    best = min(rmse, key=lambda k: float(np.mean(rmse[k])))
+    return verdict(
+        "[60,42,25,5] is the best depth; the deepest is slower and worse", parts,
+        f"Lowest mean reconstruction error: {layers_name(best)} ({np.mean(rmse[best]):.3f} degrees).",
+    )  # fmt: skip
+
+
+def verdict_resample(rollout: dict[tuple[tuple[int, ...], int], Sequence[float]], full: int, short: int) -> Verdict:
+    """Experiment 2: the DMP's free rollout is better at ``short`` frames than at ``full`` for every network."""
+    nets = sorted({k[0] for k in rollout}, key=len)
+    parts = [lower(f"{layers_name(n)} rollout at {short} below {full} frames", rollout[(n, short)], rollout[(n, full)])
+             for n in nets]  # fmt: skip
+    return verdict("resampling to 100 frames makes the DMP's job easier", parts)
+
+
+def verdict_denoise_cost(clean: Sequence[float], noisy: Sequence[float]) -> Verdict:
+    """Experiment 3: training with masking noise raises the clean reconstruction error."""
+    part = lower("clean reconstruction error below the denoising one", clean, noisy)
+    rel = (np.mean(noisy) / np.mean(clean) - 1) * 100
+    return verdict("denoising costs some clean reconstruction accuracy", [part],
+                   f"With noise the error is {rel:+.0f}% of the clean model's.")  # fmt: skip
+
+
+def verdict_basic_dmp(errors: dict[tuple[str, int], float], n_samples: int) -> Verdict:
+    """Experiment 4: no per-joint DMP with fewer bases than samples reproduces the walk (deterministic)."""
+    fewer = {k: v for k, v in errors.items() if k[1] < n_samples}
+    (fit, n_b), best = min(fewer.items(), key=lambda kv: kv[1])
+    part = Part(
+        f"the best per-joint DMP with fewer bases than the {n_samples} samples ({fit}, {n_b} bases) fails",
+        *_threshold_high(best, works=BASIC_WORKS_DEG, fails=BASIC_FAILS_DEG),
+    )
+    at40 = ", ".join(f"{f} {v:.2f}" for (f, b), v in sorted(errors.items()) if b == 40)
+    return verdict("the Basic DMP is not working and needs more bases than samples", [part],
+                   f"Rollout error with 40 bases: {at40} degrees.")  # fmt: skip
+
+
+def _threshold_high(value: float, *, works: float, fails: float) -> tuple[str, str]:
+    """Outcome and detail of "this error is too high to work" for a deterministic number."""
+    outcome = CONFIRMED if value > fails else CONTRADICTED if value < works else INCONCLUSIVE
+    return outcome, f"{value:.2f} degrees; above {fails:g} confirms, below {works:g} contradicts"
+
+
+def verdict_integrated(rollout: dict[tuple[tuple[int, ...], str | None, str], Sequence[float]], mean_pose: float) -> Verdict:
+    """Experiment 5: integrated beats observer everywhere; masking noise makes the observer worse."""
+    nets = sorted({k[0] for k in rollout}, key=len)
+    parts = []
+    for n in nets:
+        for nz in (None, "masking"):
+            parts.append(lower(f"integrated below observer, {layers_name(n)} noise {nz or 'none'}",
+                               rollout[(n, nz, "aedmp")], rollout[(n, nz, "aedmp-observer")]))  # fmt: skip
+    for n in nets:
+        parts.append(lower(f"the denoising observer worse than the clean one, {layers_name(n)}",
+                           rollout[(n, None, "aedmp-observer")], rollout[(n, "masking", "aedmp-observer")]))  # fmt: skip
+    worst = max(((n, "masking", "aedmp-observer") for n in nets), key=lambda k: float(np.mean(rollout[k])))
+    w = float(np.mean(rollout[worst]))
+    near = abs(w - mean_pose) < error_tol([w], [mean_pose])
+    summary = (f"The worst denoising observer ({layers_name(worst[0])}) is {w:.3f} degrees from the walk, the "
+               f"walk's mean pose {mean_pose:.3f}" + (": it outputs about the mean pose." if near else "."))  # fmt: skip
+    return verdict("the integrated AE-DMP is better; the denoising non-integrated one is poor", parts, summary)
+
+
+def verdict_missing(held: dict[str, tuple[Sequence[float], Sequence[float]]]) -> Verdict:
+    """Experiment 6: on held-out walks, ``dae`` fills each missing part better than the training mean."""
+    parts = [lower(f"{part}: dae below the mean pose", dae, mean) for part, (dae, mean) in held.items()]
+    return verdict("a denoising AE-DMP reconstructs a missing joint", parts,
+                   "Mean error over the held-out walks, per missing part.")  # fmt: skip
+
+
+def verdict_goal(
+    joint_effect: Sequence[float], shift_change: Sequence[float], solver_effect: Sequence[float], residual: Sequence[float]
+) -> Verdict:
+    """Experiment 7: a joint-space goal does nothing; a latent one works; its meaning stays unclear."""
+    a = small("an encoded joint-space goal leaves the end knee unmoved (degrees)", np.abs(joint_effect),
+              ok=NO_EFFECT * GOAL_ASKED_DEG, bad=AN_EFFECT * GOAL_ASKED_DEG)  # fmt: skip
+    b = large("a latent goal shifted by half a std changes the motion (RMS degrees)", shift_change,
+              ok=LATENT_WORKS_DEG, bad=LATENT_NO_EFFECT_DEG)  # fmt: skip
+    # "unclear meaning" is contradicted when a latent goal solved for a joint-space request delivers it
+    eff = np.asarray(solver_effect, dtype=float)
+    m, h, res = float(eff.mean()), half_width(eff), float(np.mean(residual))
+    if res < SOLVED_DEG and m - h > AN_EFFECT * GOAL_ASKED_DEG:
+        outcome = CONTRADICTED
+    elif m + h < NO_EFFECT * GOAL_ASKED_DEG:
+        outcome = CONFIRMED
+    else:
+        outcome = INCONCLUSIVE
+    c = Part("a latent goal has no clear joint-space meaning", outcome,
+             f"the latent goal solved for the request decodes to it within {res:.3f} degrees and moves the end knee "
+             f"{m:+.2f} ± {num(h, 2)} of the {GOAL_ASKED_DEG:g} asked; more than {AN_EFFECT * GOAL_ASKED_DEG:g} with a "
+             f"match within {SOLVED_DEG:g} contradicts, less than {NO_EFFECT * GOAL_ASKED_DEG:g} confirms")  # fmt: skip
+    return verdict(
+        "moving the goal in joint space has no effect through the denoising autoencoder; moving it in latent "
+        "space works but with unclear meaning", [a, b, c],
+    )  # fmt: skip
+
+
+def verdict_generalisation(gen: dict[str, Sequence[float]], demo: dict[str, Sequence[float]]) -> Verdict:
+    """Experiment 8: the generated movement is closer to held-out trials than a training demonstration is."""
+    parts = [lower(f"{label}: generated closer to held-out trials than a training demonstration is", gen[label],
+                   demo[label], digits=2) for label in gen]  # fmt: skip
+    return verdict("one model learns the movement from several demonstrations", parts)
+
+
+def verdict_attraction(
+    head: Sequence[float], tail: Sequence[float], blend_jump: Sequence[float], own_jump: Sequence[float]
+) -> Verdict:
+    """Experiment 9: a walk started from the run's state converges to the walk; the blends have no jump."""
+    a = lower("the walk from the run's start: last 30% closer to the walk than the first 10%", tail, head, digits=2)
+    b = not_higher("largest frame-to-frame change of the blends against the walk's and run's own", blend_jump,
+                   own_jump, tol=error_tol(own_jump), digits=2)  # fmt: skip
+    return verdict("a walk started from the run's initial state is pulled back to walking; walk and run blend", [a, b])
+
+
+def verdict_sparsity(
+    active: dict[float, Sequence[Sequence[int]]],
+    rmse: dict[float, Sequence[float]],
+    mean_pose: Sequence[float],
+    spread: dict[float, Sequence[float]],
+) -> Verdict:
+    """Experiment 10 (decoder columns at unit norm): some mu > 0 leaves one active latent unit per movement.
+
+    ``active[mu]``: per seed, the active units of each movement; ``rmse[mu]``: per seed, the mean rollout
+    error; ``mean_pose``: per seed, the mean pose's error; ``spread[mu]``: per seed, the latent's spread.
+    """
+    mus = sorted(m for m in active if m > 0)
+    most = {mu: [max(per_seed) for per_seed in active[mu]] for mu in active}
+    one = [mu for mu in mus if all(k <= 1 for k in most[mu])]
+    counts = "; ".join(f"mu {mu:g}: " + ", ".join("/".join(map(str, s)) for s in active[mu]) for mu in sorted(active))
+    summary = f"Active units per seed (walk/run): {counts}."
+    if one:
+        mu = one[0]
+        suffices = lower(f"mu {mu:g}, one unit per movement: rollout error below the mean pose's", rmse[mu],
+                         mean_pose, digits=2)  # fmt: skip
+        parts = [Part(f"mu {mu:g} leaves at most one active unit per movement in every seed", CONFIRMED,
+                      ", ".join(map(str, most[mu])) + " (most per seed)"), suffices]  # fmt: skip
+        return verdict("with sparsity a single latent unit suffices per movement", parts, summary)
+    top = mus[-1]
+    ratio = np.asarray(spread[top], dtype=float) / np.asarray(spread[0.0], dtype=float)
+    held = bool(np.all(ratio >= SCALE_HELD))
+    several = all(k >= 2 for k in most[top])
+    if several and held:
+        outcome, how = CONTRADICTED, "every seed keeps two or more units while the code keeps its scale"
+    elif several:
+        outcome, how = INCONCLUSIVE, "the code shrank instead, so the L1 term was met without switching units off"
+    else:
+        outcome, how = INCONCLUSIVE, "the seeds disagree"
+    part = Part(
+        f"at mu {top:g} more than one unit stays active",
+        outcome,
+        f"most active units per seed {', '.join(map(str, most[top]))}; latent spread "
+        f"{', '.join(f'{r:.2f}' for r in ratio)} of mu 0's (below {SCALE_HELD:g} means it shrank): {how}",
+    )
+    return verdict("with sparsity a single latent unit suffices per movement", [part], summary)
+
+
+# -- the run ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Settings:
+    """What a run trains on and how much: the full reproduction or the quick one of the tests."""
+
+    steps: int
+    seeds: tuple[int, ...]
+    depths: tuple[tuple[int, ...], ...]
+    walk_fps: float  # 35_01 is read at 120 fps and resampled to this when it differs
+    walk_frames: int | None  # ... and cut to its first this many frames (None: all)
+    nets: tuple[tuple[int, ...], ...]  # experiments 2 and 5
+    short_frames: int  # experiment 2
+    bases: tuple[int, ...]  # experiment 4
+    parts: tuple[str, ...]  # experiment 6
+    held_walks_6: tuple[int, ...]
+    clip_6: int | None  # experiment 6 fills the first this many frames of each walk (None: all)
+    walks_8: tuple[int, ...]  # training walks of experiments 8 to 10
+    held_walks_8: tuple[int, ...]
+    runs_pool: tuple[int, ...]  # experiment 8 holds one out per seed; 9 and 10 train on all but the last
+    frames_8: int
+    mus: tuple[float, ...]  # experiment 10, with the decoder constraint; mu 0 and the largest also without
+
+
+FULL = Settings(
+    steps=3000, seeds=(0, 1, 2),
+    depths=((50, 5), (36, 5), (36, 20, 5), REF, (60, 42, 36, 20, 12, 5)),
+    walk_fps=120.0, walk_frames=None, nets=((36, 20, 5), REF), short_frames=100, bases=(4, 10, 20, 40, 100, 200),
+    parts=("rradius", "right-forearm", "rtibia", "right-foreleg"), held_walks_6=(2, 3, 4), clip_6=None,
+    walks_8=(2, 3, 4, 5, 6, 7, 8, 9), held_walks_8=(10, 11, 12, 13, 14, 15, 16),
+    runs_pool=(17, 19, 20, 21, 22, 23, 24, 25, 26), frames_8=150, mus=(0.0, 0.01, 0.1, 1.0),
+)  # fmt: skip
+QUICK = Settings(
+    steps=2, seeds=(0, 1), depths=(REF, (60, 42, 36, 20, 12, 5)), walk_fps=30.0, walk_frames=40, nets=(REF,),
+    short_frames=20, bases=(10, 40), parts=("rtibia",), held_walks_6=(2,), clip_6=24,
+    walks_8=(2, 3), held_walks_8=(10,), runs_pool=(17, 19, 20), frames_8=24, mus=(0.0, 1.0),
+)  # fmt: skip
 
 
 def rms(a: np.ndarray, b: np.ndarray) -> float:
@@ -67,12 +412,6 @@ def per_channel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean((a - b) ** 2, axis=0))
 
 
-def timed(motions, **kw):  # type: ignore[no-untyped-def]
-    t = time.perf_counter()
-    model = train(motions, TrainConfig(seed=SEED, **kw))
-    return model, time.perf_counter() - t
-
-
 def recon_rmse(model, motion) -> tuple[float, float]:  # type: ignore[no-untyped-def]
     m = motion.resample(fps=model.movement(model.label_for(motion)).fps) if motion.fps != model.fps else motion
     v = model_values(m, model.channels)
@@ -80,329 +419,477 @@ def recon_rmse(model, motion) -> tuple[float, float]:  # type: ignore[no-untyped
     return float(e.mean()), float(e.max())
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="few training steps (minutes, for the tests)")
-    p.add_argument("--out", type=Path, default=ROOT / "docs", help="folder for reproduction.md and its figures")
-    args = p.parse_args()
-    steps = 60 if args.quick else 3000
-    t_start = time.perf_counter()
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    R = Report(out, args.quick)
-    sk = read_asf(CMU35 / "35.asf")
-    walk = read_amc(CMU35 / "35_01.amc", sk, fps=120, label="walk")
+def by_seed(results: Sequence[dict[Any, float]]) -> dict[Any, list[float]]:
+    """``[{key: value} per seed]`` to ``{key: [value per seed]}``."""
+    return {k: [r[k] for r in results] for k in results[0]}
 
-    def trial(n: int, label: str):  # type: ignore[no-untyped-def]
-        return read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label=label)
 
-    # 1. depth --------------------------------------------------------------------
-    rows, depth = [], {}
-    for layers in DEPTHS:
-        model, secs = timed([walk], model="ae", layers=layers, steps=steps)
-        mean, worst = recon_rmse(model, walk)
-        depth[layers] = (mean, secs)
-        rows.append([",".join(map(str, layers)), f"{mean:.3f}", f"{worst:.2f}", f"{secs:.1f}"])
-    best = min(depth, key=lambda k: depth[k][0])
-    deepest = DEPTHS[-1]
-    claim_ok = best == (60, 42, 25, 5)
-    deep_worse = depth[deepest][0] > depth[(60, 42, 25, 5)][0] and depth[deepest][1] > depth[(60, 42, 25, 5)][1]
-    R.section(
+@dataclass
+class Run:
+    settings: Settings
+    out: Path
+    quick: bool
+    parts: list[str] = field(default_factory=list)
+    verdicts: list[Verdict] = field(default_factory=list)
+    cache: dict[tuple[str, TrainConfig], tuple[Any, float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        (self.out / "reproduction").mkdir(parents=True, exist_ok=True)
+        self.sk = read_asf(CMU35 / "35.asf")
+        walk = read_amc(CMU35 / "35_01.amc", self.sk, fps=120, label="walk")
+        walk = walk if self.settings.walk_fps == walk.fps else walk.resample(fps=self.settings.walk_fps)
+        self.walk = walk.frames(0, self.settings.walk_frames)
+        self.trials: dict[int, Any] = {}
+
+    def trial(self, n: int, label: str):  # type: ignore[no-untyped-def]
+        if n not in self.trials:
+            self.trials[n] = read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", self.sk, fps=30, label=label)
+        return self.trials[n]
+
+    def fit(self, data: str, motions: Sequence[Any], seed: int, **kw: Any) -> tuple[Any, float]:
+        """Train (once per data set, config and seed) and time it; ``data`` names the motions."""
+        config = TrainConfig(seed=seed, steps=self.settings.steps, **{"layers": REF, **kw})
+        key = (data, config)
+        if key not in self.cache:
+            t = time.perf_counter()
+            model = train(motions, config)
+            self.cache[key] = (model, time.perf_counter() - t)
+        return self.cache[key]
+
+    def section(self, title: str, *blocks: str) -> None:
+        self.parts.append("\n\n".join([f"## {title}", *blocks]))
+
+    def add(self, v: Verdict) -> str:
+        self.verdicts.append(v)
+        return f"**Verdict: {v.outcome}.** {v.evidence}"
+
+    def figure(self, kind: str, model, motions, name: str, **kw) -> str:  # type: ignore[no-untyped-def]
+        path = self.out / "reproduction" / f"{name}.png"
+        plot_to_file(kind, PlotRequest(model=model, model_name=name, motions=tuple(motions), **kw), path, force=True)
+        return f"![{name}](reproduction/{path.name})"
+
+    @property
+    def seeds_text(self) -> str:
+        s = self.settings.seeds
+        return f"seed{'s' if len(s) > 1 else ''} {', '.join(map(str, s))}"
+
+
+def exp_depth(r: Run) -> None:
+    s, walk = r.settings, r.walk
+    per_seed_rmse, per_seed_secs, worst = [], [], {}
+    for seed in s.seeds:
+        rm, sc = {}, {}
+        for layers in s.depths:
+            model, secs = r.fit("walk", [walk], seed, model="ae", layers=layers)
+            rm[layers], w = recon_rmse(model, walk)
+            sc[layers] = secs
+            worst.setdefault(layers, []).append(w)
+        per_seed_rmse.append(rm)
+        per_seed_secs.append(sc)
+    rmse, secs = by_seed(per_seed_rmse), by_seed(per_seed_secs)
+    rows = [[",".join(map(str, k)), pm(rmse[k]), pm(worst[k], 2), pm(secs[k], 1)] for k in s.depths]
+    r.section(
         "1. Autoencoder depth",
-        f"The autoencoder alone (`ae`), trained {steps} Adam steps on 35_01 (358 frames, 50 channels); "
-        "reconstruction RMSE per channel, mean and max over channels, in degrees.",
+        f"The autoencoder alone (`ae`), {s.steps} Adam steps on 35_01 ({walk.n_frames} frames at {walk.fps:g} fps, "
+        f"{len(r.fit('walk', [walk], s.seeds[0], model='ae')[0].channels)} channels), {r.seeds_text}; reconstruction "
+        "RMSE per channel, mean and max over channels, in degrees (mean ± standard deviation over seeds).",
         table(["layers", "mean RMSE", "max RMSE", "train (s)"], rows),
-        R.verdict(
-            "[60,42,25,5] is the best depth; the deepest is slower and worse",
-            ("confirmed" if claim_ok and deep_worse else "changed"),
-            f"best here: [{','.join(map(str, best))}] at {depth[best][0]:.3f} degrees; [60,42,25,5] "
-            f"{depth[(60, 42, 25, 5)][0]:.3f} in {depth[(60, 42, 25, 5)][1]:.1f} s; the deepest "
-            f"{depth[deepest][0]:.3f} in {depth[deepest][1]:.1f} s.",
-        ),
+        r.add(verdict_depth(rmse, secs, s.depths[-1])),
     )
 
-    # 2. full vs resampled -------------------------------------------------------
-    rows = []
-    res = {}
-    for layers in [(36, 20, 5), (60, 42, 25, 5)]:
-        for frames in (None, 100):
-            model, secs = timed([walk], model="ae", layers=layers, steps=steps, resample=frames)
-            mean, _ = recon_rmse(model, walk)
-            roll, _ = timed([walk], model="aedmp", layers=layers, steps=steps, resample=frames)
-            r = evaluate(roll, [walk]).mean_rmse_deg
-            res[(layers, frames)] = (mean, r)
-            rows.append([",".join(map(str, layers)), frames or 358, f"{mean:.3f}", f"{r:.3f}", f"{secs:.1f}"])
-    better_100 = all(res[(lay, 100)][1] < res[(lay, None)][1] for lay in [(36, 20, 5), (60, 42, 25, 5)])
-    R.section(
-        "2. Full 358 frames against resampled to 100",
-        "Reconstruction of the `ae` and the free-rollout RMSE of an `aedmp` with the same layers (degrees); "
-        "100 frames cover the same 3 s at 33 fps.",
+
+def exp_resample(r: Run) -> None:
+    s, walk = r.settings, r.walk
+    recon, roll, secs = {}, {}, {}
+    for seed in s.seeds:
+        for layers in s.nets:
+            for frames in (None, s.short_frames):
+                ae, t = r.fit("walk", [walk], seed, model="ae", layers=layers, resample=frames)
+                dm, _ = r.fit("walk", [walk], seed, model="aedmp", layers=layers, resample=frames)
+                key = (layers, frames or walk.n_frames)
+                recon.setdefault(key, []).append(recon_rmse(ae, walk)[0])
+                roll.setdefault(key, []).append(evaluate(dm, [walk]).mean_rmse_deg)
+                secs.setdefault(key, []).append(t)
+    rows = [[",".join(map(str, k[0])), k[1], pm(recon[k]), pm(roll[k]), pm(secs[k], 1)] for k in recon]
+    r.section(
+        f"2. Full {walk.n_frames} frames against resampled to {s.short_frames}",
+        "Reconstruction of the `ae` and the free-rollout RMSE of an `aedmp` with the same layers (degrees, "
+        f"{r.seeds_text}); {s.short_frames} frames cover the same {walk.duration:.1f} s.",
         table(["layers", "frames", "ae reconstruction", "aedmp rollout", "ae train (s)"], rows),
-        R.verdict(
-            "resampling to 100 frames makes the DMP's job easier",
-            "confirmed" if better_100 else "changed",
-            "rollout RMSE at 100 frames against 358: "
-            + "; ".join(f"[{','.join(map(str, lay))}] {res[(lay, 100)][1]:.3f} vs {res[(lay, None)][1]:.3f}"
-                        for lay in [(36, 20, 5), (60, 42, 25, 5)]),  # fmt: skip
-        ),
+        r.add(verdict_resample(roll, walk.n_frames, s.short_frames)),
     )
 
-    # 3. denoising cost ------------------------------------------------------------
-    clean, _ = timed([walk], model="ae", steps=steps)
-    noisy, _ = timed([walk], model="ae", steps=steps, noise="masking", noise_level=0.05, noise_input="research")
-    c, n = recon_rmse(clean, walk)[0], recon_rmse(noisy, walk)[0]
-    R.section(
+
+def exp_denoise(r: Run) -> None:
+    s, walk = r.settings, r.walk
+    clean, noisy = [], []
+    for seed in s.seeds:
+        c, _ = r.fit("walk", [walk], seed, model="ae")
+        n, _ = r.fit("walk", [walk], seed, model="ae", noise="masking", noise_level=0.05, noise_input="research")
+        clean.append(recon_rmse(c, walk)[0])
+        noisy.append(recon_rmse(n, walk)[0])
+    r.section(
         "3. The reconstruction cost of denoising",
-        f"[60,42,25,5] `ae` on 35_01, {steps} steps, without and with masking noise 0.05 (the research's form: "
-        "inputs zeroed, first-layer weights scaled by 0.95 at test time).",
-        table(["training", "clean reconstruction RMSE"], [["no noise", f"{c:.3f}"], ["masking 0.05", f"{n:.3f}"]]),
-        R.verdict(
-            "denoising costs some clean reconstruction accuracy",
-            "confirmed" if n > c else "contradicted",
-            f"{n:.3f} degrees with noise against {c:.3f} without ({(n / c - 1) * 100:+.0f}%).",
-        ),
+        f"[60,42,25,5] `ae` on 35_01, {s.steps} steps, {r.seeds_text}, without and with masking noise 0.05 (the "
+        "research's form: inputs zeroed, first-layer weights scaled by 0.95 at test time).",
+        table(["training", "clean reconstruction RMSE"], [["no noise", pm(clean)], ["masking 0.05", pm(noisy)]]),
+        r.add(verdict_denoise_cost(clean, noisy)),
     )
 
-    # 4. basic DMP -------------------------------------------------------------------
-    y = model_values(walk, clean.channels)
-    rows, dmp40 = [], {}
-    for n_b in [4, 10, 20, 40, 100, 200]:
-        row = [n_b]
+
+def exp_basic(r: Run) -> None:
+    s, walk = r.settings, r.walk
+    model, _ = r.fit("walk", [walk], s.seeds[0], model="ae")
+    y = model_values(walk, model.channels)
+    rows, errors = [], {}
+    for n_b in s.bases:
+        row: list[object] = [n_b]
         for fit in ("ridge", "lwr", "rollout"):
-            d = DiscreteDMP(n_bases=n_b, fit=fit).fit_demos(y, 1 / 120)
-            e = float(per_channel(d.rollout(), y).mean())
-            row.append(f"{e:.3f}")
-            if n_b == 40:
-                dmp40[fit] = e
+            d = DiscreteDMP(n_bases=n_b, fit=fit).fit_demos(y, 1 / walk.fps)
+            errors[(fit, n_b)] = float(per_channel(d.rollout(), y).mean())
+            row.append(f"{errors[(fit, n_b)]:.3f}")
         rows.append(row)
-    R.section(
+    r.section(
         "4. The per-joint Basic DMP",
-        "One DMP per channel on 35_01 (358 frames), free rollout from the first position and velocity; "
-        "mean per-channel RMSE in degrees. The research used fewer samples than bases and LWR.",
+        f"One DMP per channel on 35_01 ({walk.n_frames} frames), free rollout from the first position and velocity; "
+        "mean per-channel RMSE in degrees. The research used fewer samples than bases and LWR. No training, no "
+        "seeds: the numbers are exact.",
         table(["bases", "ridge", "LWR", "rollout (default)"], rows),
-        R.verdict(
-            "the Basic DMP is not working and needs more bases than samples",
-            "contradicted" if dmp40["rollout"] < 1.0 else "confirmed",
-            f"with 40 bases (far fewer than the 358 samples) it reproduces the walk to {dmp40['rollout']:.2f} degrees "
-            f"(ridge {dmp40['ridge']:.2f}, LWR {dmp40['lwr']:.2f})"
-            + ("; the conclusion came from the implementation." if dmp40["rollout"] < 1.0 else "."),
-        ),
+        r.add(verdict_basic_dmp(errors, walk.n_frames)),
     )
 
-    # 5. observer vs integrated ----------------------------------------------------------
-    rows, integ = [], {}
-    for layers in [(36, 20, 5), (60, 42, 25, 5)]:
-        for noise in (None, "masking"):
-            for kind in ("aedmp-observer", "aedmp"):
-                model, secs = timed([walk], model=kind, layers=layers, steps=steps, noise=noise,
-                                    noise_input="research" if noise else "indicator")  # fmt: skip
-                e = evaluate(model, [walk]).mean_rmse_deg
-                integ[(layers, noise, kind)] = e
-                rows.append([kind, ",".join(map(str, layers)), noise or "-", f"{e:.3f}", f"{secs:.1f}"])
-                if layers == (60, 42, 25, 5) and noise == "masking" and kind == "aedmp":
-                    dae_model = model
-    wins = sum(integ[(lay, nz, "aedmp")] < integ[(lay, nz, "aedmp-observer")]
-               for lay in [(36, 20, 5), (60, 42, 25, 5)] for nz in (None, "masking"))  # fmt: skip
-    worst_obs = max((v, k) for k, v in integ.items() if k[2] == "aedmp-observer")
-    R.section(
+
+def exp_integrated(r: Run) -> dict[int, Any]:
+    s, walk = r.settings, r.walk
+    roll: dict[Any, list[float]] = {}
+    secs: dict[Any, list[float]] = {}
+    dae = {}
+    for seed in s.seeds:
+        for layers in s.nets:
+            for noise in (None, "masking"):
+                for kind in ("aedmp-observer", "aedmp"):
+                    kw = {"noise": "masking", "noise_input": "research"} if noise else {}
+                    model, t = r.fit("walk", [walk], seed, model=kind, layers=layers, **kw)
+                    roll.setdefault((layers, noise, kind), []).append(evaluate(model, [walk]).mean_rmse_deg)
+                    secs.setdefault((layers, noise, kind), []).append(t)
+                    if layers == REF and noise and kind == "aedmp":
+                        dae[seed] = model
+    y = model_values(walk, dae[s.seeds[0]].channels)
+    mean_pose = float(per_channel(y, np.broadcast_to(y.mean(axis=0), y.shape)).mean())
+    rows = [[k[2], ",".join(map(str, k[0])), k[1] or "-", pm(v), pm(secs[k], 1)] for k, v in roll.items()]
+    r.section(
         "5. Non-integrated (observer) against integrated AE-DMP",
-        f"Free-rollout RMSE on 35_01 (degrees), {steps} steps, with and without masking noise 0.05.",
+        f"Free-rollout RMSE on 35_01 (degrees), {s.steps} steps, {r.seeds_text}, with and without masking noise "
+        f"0.05; the walk's mean pose is {mean_pose:.3f} degrees from it. The loss figure is seed {s.seeds[0]}'s "
+        "denoising integrated model.",
         table(["model", "layers", "noise", "rollout RMSE", "train (s)"], rows),
-        R.figure("loss", dae_model, [walk], "exp5-loss"),
-        R.verdict(
-            "the integrated AE-DMP is better; the denoising non-integrated one is poor",
-            "confirmed" if wins == 4 else "changed",
-            f"the integrated model wins {wins} of 4 pairings; the worst observer: {worst_obs[0]:.3f} degrees "
-            f"({','.join(map(str, worst_obs[1][0]))}, noise {worst_obs[1][1] or 'none'}).",
-        ),
+        r.figure("loss", dae[s.seeds[0]], [walk], "exp5-loss"),
+        r.add(verdict_integrated(roll, mean_pose)),
     )
+    return dae
 
-    # 6. missing joints ----------------------------------------------------------------------
-    dae, _ = timed([walk], model="aedmp", steps=steps, noise="limbs", noise_level=0.5)
-    held = [trial(n, "walk") for n in (2, 3, 4)]
-    parts = ["rradius", "right-forearm", "rtibia", "right-foreleg"]
-    rows = []
-    beats_mean = True
-    for part in parts:
-        chans = resolve_channels(part, sk)
-        row = [part, len(chans)]
-        for m in [walk, *held]:
-            errs = {meth: reconstruct(dae, m, missing=chans, method=meth).mean_rmse_deg for meth in ("dae", "latent", "mean")}
-            beats_mean &= errs["dae"] < errs["mean"]
-            row += [f"{errs['dae']:.2f}", f"{errs['latent']:.2f}", f"{errs['mean']:.2f}"]
-        rows.append(row)
-    header = ["missing", "channels"] + [f"{m.name} {meth}" for m in [walk, *held] for meth in ("dae", "latent", "mean")]
-    R.section(
+
+def exp_missing(r: Run) -> None:
+    s, walk = r.settings, r.walk
+    held = [r.trial(n, "walk").frames(0, s.clip_6) for n in s.held_walks_6]
+    motions = [walk.frames(0, None if s.clip_6 is None else round(s.clip_6 * walk.fps / 30)), *held]
+    methods = ("dae", "latent", "mean")
+    errs: dict[tuple[str, str, str], list[float]] = {}
+    for seed in s.seeds:
+        dae, _ = r.fit("walk", [walk], seed, model="aedmp", noise="limbs", noise_level=0.5)
+        for part in s.parts:
+            chans = resolve_channels(part, r.sk)
+            for m in motions:
+                for meth in methods:
+                    e = reconstruct(dae, m, missing=chans, method=meth).mean_rmse_deg
+                    errs.setdefault((part, m.name, meth), []).append(e)
+    rows = [[part, len(resolve_channels(part, r.sk))] + [pm(errs[(part, m.name, meth)], 2) for m in motions for meth in methods]
+            for part in s.parts]  # fmt: skip
+    held_mean = {
+        part: tuple(list(np.mean([errs[(part, m.name, meth)] for m in held], axis=0)) for meth in ("dae", "mean"))
+        for part in s.parts
+    }
+    header = ["missing", "channels"] + [f"{m.name} {meth}" for m in motions for meth in methods]
+    first, _ = r.fit("walk", [walk], s.seeds[0], model="aedmp", noise="limbs", noise_level=0.5)
+    fig_channel = "rtibia.rx" if "rtibia" in s.parts else resolve_channels(s.parts[0], r.sk)[0]
+    r.section(
         "6. Missing-joint reconstruction with the denoising AE-DMP",
-        "An `aedmp` trained on 35_01 (120 fps) with limb-dropping noise; the joint is missing in every frame of "
-        "the training walk and of three held-out walks (30 fps, resampled to the model's 120 fps and back). "
-        "RMS error over the missing values, degrees.",
+        f"An `aedmp` trained on 35_01 ({walk.fps:g} fps) with limb-dropping noise, {r.seeds_text}; the joint is "
+        f"missing in every frame of the training walk and of {len(held)} held-out walk{'s' if len(held) > 1 else ''} "
+        + ("(30 fps)" if walk.fps == 30 else f"(30 fps, resampled to the model's {walk.fps:g} fps and back)")
+        + ("" if s.clip_6 is None else f", the first {s.clip_6 / 30:.1f} s of each")
+        + ". RMS error over the missing values, degrees; the verdict uses the held-out walks only.",
         table(header, rows),
-        R.figure("reconstruction", dae, [held[0]], "exp6-reconstruction", channel="rtibia.rx", missing=("rtibia",)),
-        R.verdict(
-            "a denoising AE-DMP reconstructs a missing joint",
-            "confirmed" if beats_mean else "contradicted",
-            f"on the training walk the knee (rtibia) comes back to {rows[2][2]} degrees (dae; the training mean "
-            f"{rows[2][4]}); on held-out walks {', '.join(rows[2][5::3])}; the whole right foreleg {rows[3][2]} on the "
-            "training walk; `dae` " + ("beats" if beats_mean else "does not always beat") + " the mean everywhere.",
-        ),
+        r.figure("reconstruction", first, [held[0]], "exp6-reconstruction", channel=fig_channel,
+                 missing=(fig_channel.split(".")[0],)),  # fmt: skip
+        r.add(verdict_missing(held_mean)),  # type: ignore[arg-type]
     )
 
-    # 7. goal change ---------------------------------------------------------------------------
-    model7 = dae_model
-    base = model7.generate_values("walk")
-    g_stored = model7.movement("walk").dmp.goal_
-    pose = model_values(walk, model7.channels)[-1].copy()
-    j = model7.channels.index("rtibia.rx")
-    pose[j] += 20.0
-    joint_goal = model7.encode(pose[None])[0]  # the research's way: move the goal pose, encode it
-    via_joint = model7.generate_values("walk", goal=joint_goal)
-    shift = model7.generate_values("walk", goal=g_stored + 0.5 * np.std(model7.encode(model_values(walk, model7.channels)), axis=0))
-    sol = solve_goal(model7, "walk", {"rtibia.rx": float(pose[j])})
-    via_solver = model7.generate_values("walk", goal=sol.goal)
-    n_end = max(1, base.shape[0] // 10)
-    joint_effect = float(via_joint[-n_end:, j].mean() - base[-n_end:, j].mean())
-    solver_effect = float(via_solver[-n_end:, j].mean() - base[-n_end:, j].mean())
-    small = abs(joint_effect) < 5.0
-    works = sol.residual_deg < 1.0 and abs(solver_effect) > 2 * abs(joint_effect)
+
+def exp_goal(r: Run, dae: dict[int, Any]) -> None:
+    s, walk = r.settings, r.walk
+    cols: dict[str, list[float]] = {}
+    for seed in s.seeds:
+        model = dae[seed]
+        base = model.generate_values("walk")
+        g_stored = model.movement("walk").dmp.goal_
+        pose = model_values(walk, model.channels)[-1].copy()
+        j = model.channels.index("rtibia.rx")
+        pose[j] += GOAL_ASKED_DEG
+        via_joint = model.generate_values("walk", goal=model.encode(pose[None])[0])  # the research's way
+        z_walk = model.encode(model_values(walk, model.channels))
+        shift = model.generate_values("walk", goal=g_stored + 0.5 * np.std(z_walk, axis=0))
+        sol = solve_goal(model, "walk", {"rtibia.rx": float(pose[j])})
+        via_solver = model.generate_values("walk", goal=sol.goal)
+        n_end = max(1, base.shape[0] // 10)
+        for name, x in (("joint", via_joint), ("shift", shift), ("solver", via_solver)):
+            cols.setdefault(f"{name} end", []).append(float(x[-n_end:, j].mean() - base[-n_end:, j].mean()))
+            cols.setdefault(f"{name} whole", []).append(rms(x, base))
+        cols.setdefault("residual", []).append(sol.residual_deg)
+        cols.setdefault("stored", []).append(sol.unmodified_residual_deg)
     rows = [
-        ["joint-space goal (+20 degrees knee), encoded", f"{via_joint[-n_end:, j].mean() - base[-n_end:, j].mean():+.2f}",
-         f"{rms(via_joint, base):.2f}"],
-        ["latent goal moved by half a std", f"{shift[-n_end:, j].mean() - base[-n_end:, j].mean():+.2f}", f"{rms(shift, base):.2f}"],
-        ["latent goal solved for the +20 knee (mocapdmp)", f"{via_solver[-n_end:, j].mean() - base[-n_end:, j].mean():+.2f}",
-         f"{rms(via_solver, base):.2f}"],
+        [f"joint-space goal (+{GOAL_ASKED_DEG:g} degrees knee), encoded", pm(cols["joint end"], 2), pm(cols["joint whole"], 2)],
+        ["latent goal moved by half a std", pm(cols["shift end"], 2), pm(cols["shift whole"], 2)],
+        [f"latent goal solved for the +{GOAL_ASKED_DEG:g} knee (mocapdmp)", pm(cols["solver end"], 2), pm(cols["solver whole"], 2)],
     ]  # fmt: skip
-    R.section(
+    r.section(
         "7. Goal change in joint space and in latent space",
-        "The denoising integrated model of experiment 5. The walk's goal pose with the knee (rtibia.rx) bent "
-        "20 degrees more: encoded directly (the research), a latent goal moved by half a standard deviation, and the "
-        "latent goal solved so that its decoding matches the request. Change of the knee over the last 10% of frames, "
-        "and RMS change of the whole motion (degrees).",
+        f"The denoising integrated models of experiment 5 ({r.seeds_text}). The walk's goal pose with the knee "
+        f"(rtibia.rx) bent {GOAL_ASKED_DEG:g} degrees more: encoded directly (the research), a latent goal moved by "
+        "half a standard deviation, and the latent goal solved so that its decoding matches the request (the "
+        f"stored goal decodes {pm(cols['stored'], 2)} degrees from it). Change of the knee over the last 10% of "
+        "frames, and RMS change of the whole motion (degrees).",
         table(["goal", "knee change at the end", "whole-motion change"], rows),
-        R.verdict(
-            "moving the goal in joint space has no effect through the denoising autoencoder; moving it in latent "
-            "space works but with unclear meaning",
-            ("changed" if small and works else "confirmed" if small else "contradicted"),
-            f"encoding the moved pose shifts the end knee by {rows[0][1]} degrees (of the 20 asked); solving for "
-            f"the latent goal makes the decoded goal match the request to {sol.residual_deg:.3f} degrees "
-            f"(the stored goal was {sol.unmodified_residual_deg:.2f} away) and moves the end knee by {rows[2][1]}"
-            + (": a goal in joint space has a clear meaning once it is solved for in the latent space." if works else "."),
-        ),
+        r.add(verdict_goal(cols["joint end"], cols["shift whole"], cols["solver end"], cols["residual"])),
     )
 
-    # 8. generalisation -------------------------------------------------------------------------
-    rows, gen = [], {}
-    for label, nums in (("walk", WALKS_8), ("run", RUNS_8)):
-        demos = [trial(n, label) for n in nums]
-        model, secs = timed(demos, steps=steps, resample=150)
-        g = model.generate_values(label)
-        vals = [resample_values(model_values(m, model.channels), 150) for m in demos]
-        mean_demo = np.mean(vals, axis=0)
-        each = [rms(g, v) for v in vals]
-        gen[label] = (float(np.mean(each)), rms(g, mean_demo))
-        rows.append([label, len(demos), f"{secs:.0f}", f"{min(each):.2f} to {max(each):.2f}", f"{np.mean(each):.2f}", f"{rms(g, mean_demo):.2f}"])
-        if label == "walk":
-            walk_model, walk_demos = model, demos
-    R.section(
-        "8. Generalisation: eight demonstrations at 150 frames in one model",
-        f"An `aedmp` per movement on 8 trials resampled to 150 frames ({steps} steps); the generated movement "
-        "(stored start and goal) against each demonstration and against their mean (RMS over channels and frames, degrees).",
-        table(["movement", "demos", "train (s)", "vs each demo", "vs each, mean", "vs their mean"], rows),
-        R.figure("joints", walk_model, walk_demos[:1], "exp8-joints", channel="rtibia.rx"),
-        R.verdict(
-            "one model learns the movement from several demonstrations",
-            "confirmed" if all(gen[k][1] < gen[k][0] for k in gen) else "changed",
-            "the generated walk is closer to the demonstrations' mean "
-            f"({gen['walk'][1]:.2f} degrees) than to any one of them on average ({gen['walk'][0]:.2f}); run: "
-            f"{gen['run'][1]:.2f} against {gen['run'][0]:.2f}.",
-        ),
+
+def exp_generalisation(r: Run) -> None:
+    s = r.settings
+    gen: dict[str, list[float]] = {}
+    demo: dict[str, list[float]] = {}
+    mean_demo: dict[str, list[float]] = {}
+    secs: dict[str, list[float]] = {}
+    held_names: dict[str, set[str]] = {}
+    fig = None
+    for i, seed in enumerate(s.seeds):
+        held_run = s.runs_pool[-1 - i % len(s.runs_pool)]
+        splits = {
+            "walk": (s.walks_8, s.held_walks_8),
+            "run": (tuple(n for n in s.runs_pool if n != held_run), (held_run,)),
+        }
+        for label, (train_ids, held_ids) in splits.items():
+            demos = [r.trial(n, label) for n in train_ids]
+            held = [r.trial(n, label) for n in held_ids]
+            model, t = r.fit(f"{label} {train_ids}", demos, seed, resample=s.frames_8)
+            g = model.generate_values(label)
+
+            def at_len(m):  # type: ignore[no-untyped-def]
+                return resample_values(model_values(m, model.channels), s.frames_8)
+
+            vd, vh = [at_len(m) for m in demos], [at_len(m) for m in held]
+            avg = np.mean(vd, axis=0)
+            gen.setdefault(label, []).append(float(np.mean([rms(g, h) for h in vh])))
+            demo.setdefault(label, []).append(float(np.mean([rms(d, h) for d in vd for h in vh])))
+            mean_demo.setdefault(label, []).append(float(np.mean([rms(avg, h) for h in vh])))
+            secs.setdefault(label, []).append(t)
+            held_names.setdefault(label, set()).update(m.name for m in held)
+            if fig is None and label == "walk":
+                fig = (model, demos)
+    rows = [[lab, len(s.walks_8) if lab == "walk" else len(s.runs_pool) - 1, ", ".join(sorted(held_names[lab])),
+             pm(secs[lab], 0), pm(gen[lab], 2), pm(demo[lab], 2), pm(mean_demo[lab], 2)] for lab in gen]  # fmt: skip
+    assert fig is not None
+    r.section(
+        f"8. Generalisation: several demonstrations at {s.frames_8} frames in one model",
+        f"An `aedmp` per movement on the training trials resampled to {s.frames_8} frames ({s.steps} steps, "
+        f"{r.seeds_text}); each run model holds out a different run (one per seed), the walk models hold out the "
+        "same walks. RMS distance (over channels and frames, degrees) to the held-out trials of the same movement: "
+        "of the generated movement (stored start and goal), of each training demonstration (the average over "
+        "them), and of the demonstrations' frame-wise mean (a reference, not a model).",
+        table(["movement", "demos", "held out", "train (s)", "generated", "a demonstration", "their mean"], rows),
+        r.figure("joints", fig[0], fig[1][:1], "exp8-joints", channel="rtibia.rx"),
+        r.add(verdict_generalisation(gen, demo)),
     )
 
-    # 9. walk and run in one model -----------------------------------------------------------------
-    wr = [trial(n, "walk") for n in WALKS_8] + [trial(n, "run") for n in RUNS_8]
-    both, secs = timed(wr, steps=steps, resample=150)
-    alone = {lab: np.mean([s.mean_rmse_deg for s in evaluate(both, [m for m in wr if m.label == lab]).motions])
-             for lab in ("walk", "run")}  # fmt: skip
-    walk_g = both.generate_values("walk")
-    run_mv = both.movement("run").dmp
-    from_run = both.generate_values("walk", start=(run_mv.y0_, run_mv.yd0_))
-    tail = slice(int(0.7 * walk_g.shape[0]), None)
-    head = slice(0, max(2, walk_g.shape[0] // 10))
-    trans = {}
-    for c in (25, 75):
-        b = blend(both, "walk", "run", center=c, frames=150)
-        x = both.decode(b.z)
-        run_g = both.generate_values("run", frames=150)
-        trans[c] = (rms(x[:10], walk_g[:10]) if c > 10 else float("nan"), rms(x[-10:], run_g[-10:]), float(np.abs(np.diff(x, axis=0)).max()))
-        if c == 75:
-            render_to_file(both.complete(x, "walk", name="walk-to-run", fps=b.fps, fill=b.fill),
-                           out / "reproduction" / "exp9-walk-to-run.png", force=True)  # fmt: skip
+
+def walk_run(r: Run) -> tuple[str, list[Any]]:
+    s = r.settings
+    runs = s.runs_pool[:-1]
+    return f"walk {s.walks_8} run {runs}", [r.trial(n, "walk") for n in s.walks_8] + [r.trial(n, "run") for n in runs]
+
+
+def exp_walk_run(r: Run) -> None:
+    s = r.settings
+    name, wr = walk_run(r)
+    cols: dict[str, list[float]] = {}
+    fig = None
+    for seed in s.seeds:
+        both, t = r.fit(name, wr, seed, resample=s.frames_8)
+        for lab in ("walk", "run"):
+            scores = evaluate(both, [m for m in wr if m.label == lab]).motions
+            cols.setdefault(f"alone {lab}", []).append(float(np.mean([x.mean_rmse_deg for x in scores])))
+        walk_g = both.generate_values("walk")
+        run_g = both.generate_values("run", frames=s.frames_8)
+        run_mv = both.movement("run").dmp
+        from_run = both.generate_values("walk", start=(run_mv.y0_, run_mv.yd0_))
+        tail = slice(int(0.7 * walk_g.shape[0]), None)
+        head = slice(0, max(2, walk_g.shape[0] // 10))
+        cols.setdefault("head", []).append(rms(from_run[head], walk_g[head]))
+        cols.setdefault("tail", []).append(rms(from_run[tail], walk_g[tail]))
+        jumps = []
+        n_end = max(2, s.frames_8 // 15)
+        for c in (s.frames_8 // 6, s.frames_8 // 2):
+            b = blend(both, "walk", "run", center=c, frames=s.frames_8)
+            x = both.decode(b.z)
+            cols.setdefault(f"start {c:g}", []).append(rms(x[:n_end], walk_g[:n_end]))
+            cols.setdefault(f"end {c:g}", []).append(rms(x[-n_end:], run_g[-n_end:]))
+            jumps.append(float(np.abs(np.diff(x, axis=0)).max()))
+            if fig is None and c == s.frames_8 // 2:
+                render_to_file(both.complete(x, "walk", name="walk-to-run", fps=b.fps, fill=b.fill),
+                               r.out / "reproduction" / "exp9-walk-to-run.png", force=True)  # fmt: skip
+                fig = both
+        cols.setdefault("blend jump", []).append(max(jumps))
+        cols.setdefault("own jump", []).append(max(float(np.abs(np.diff(v, axis=0)).max()) for v in (walk_g, run_g)))
+        cols.setdefault("secs", []).append(t)
+    c1, c2 = s.frames_8 // 6, s.frames_8 // 2
     rows = [
-        ["each movement alone, free rollout (walk / run)", f"{alone['walk']:.2f} / {alone['run']:.2f}"],
-        ["walk started from the run's state: first 10% vs the walk", f"{rms(from_run[head], walk_g[head]):.2f}"],
-        ["walk started from the run's state: last 30% vs the walk", f"{rms(from_run[tail], walk_g[tail]):.2f}"],
-        ["walk -> run centred at 25: last 10 frames vs the run", f"{trans[25][1]:.2f}"],
-        ["walk -> run centred at 75: first 10 frames vs the walk, last 10 vs the run", f"{trans[75][0]:.2f}, {trans[75][1]:.2f}"],
+        ["each movement alone, free rollout (walk / run)", f"{pm(cols['alone walk'], 2)} / {pm(cols['alone run'], 2)}"],
+        ["walk started from the run's state: first 10% vs the walk", pm(cols["head"], 2)],
+        ["walk started from the run's state: last 30% vs the walk", pm(cols["tail"], 2)],
+        [f"walk -> run centred at frame {c1:g}: first / last {n_end} frames vs the walk / the run",
+         f"{pm(cols[f'start {c1:g}'], 2)} / {pm(cols[f'end {c1:g}'], 2)}"],
+        [f"walk -> run centred at frame {c2:g}: first / last {n_end} frames vs the walk / the run",
+         f"{pm(cols[f'start {c2:g}'], 2)} / {pm(cols[f'end {c2:g}'], 2)}"],
+        ["largest frame-to-frame change: the blends", pm(cols["blend jump"], 2)],
+        ["largest frame-to-frame change: the generated walk and run", pm(cols["own jump"], 2)],
     ]  # fmt: skip
-    attracted = rms(from_run[tail], walk_g[tail]) < rms(from_run[head], walk_g[head])
-    R.section(
+    r.section(
         "9. Walk and run in one model, one shared normaliser",
-        f"An `aedmp` on 8 walks and 8 runs at 150 frames ({secs:.0f} s, {steps} steps), one normaliser for both "
-        "(the research normalised each movement by its own statistics and could not decode their blend). RMS, degrees.",
+        f"An `aedmp` on {len(s.walks_8)} walks and {len(s.runs_pool) - 1} runs at {s.frames_8} frames "
+        f"({pm(cols['secs'], 0)} s, {s.steps} steps, {r.seeds_text}), one normaliser for both (the research normalised "
+        "each movement by its own statistics and could not decode their blend). RMS, degrees. The figures are seed "
+        f"{s.seeds[0]}'s.",
         table(["experiment", "RMS (degrees)"], rows),
         "![walk to run](reproduction/exp9-walk-to-run.png)",
-        R.figure("latent", both, wr, "exp9-latent"),
-        R.verdict(
-            "a walk started from the run's initial state is pulled back to walking; walk and run blend",
-            "confirmed" if attracted else "contradicted",
-            f"the walk from the run's start is {rms(from_run[head], walk_g[head]):.2f} degrees from the walk at first and "
-            f"{rms(from_run[tail], walk_g[tail]):.2f} over its last 30%; with the shared normaliser the blends decode "
-            f"(largest frame jump {trans[75][2]:.1f} degrees at centre 75).",
-        ),
+        r.figure("latent", fig, wr, "exp9-latent"),
+        r.add(verdict_attraction(cols["head"], cols["tail"], cols["blend jump"], cols["own jump"])),
     )
 
-    # 10. sparsity ---------------------------------------------------------------------------------------
-    rows, active = [], {}
-    for mu in (0.0, 0.01, 0.1, 1.0):
-        model, secs = timed(wr, steps=steps, resample=150, sparsity=mu)
-        counts = []
-        for lab in ("walk", "run"):
-            z = np.concatenate([model.encode(model_values(m, model.channels)) for m in wr if m.label == lab])
-            spread = z.std(axis=0)
-            counts.append(int((spread > 0.1 * spread.max()).sum()))
-        err = evaluate(model, wr).mean_rmse_deg
-        active[mu] = counts
-        rows.append([f"{mu:g}", counts[0], counts[1], f"{err:.2f}", f"{secs:.0f}"])
-    R.section(
+
+def exp_sparsity(r: Run) -> None:
+    s = r.settings
+    name, wr = walk_run(r)
+    y = [model_values(m, r.fit(name, wr, s.seeds[0], resample=s.frames_8)[0].channels) for m in wr]
+    variants = [(mu, True) for mu in s.mus] + [(mu, False) for mu in (0.0, s.mus[-1])]
+    active: dict[tuple[float, bool], list[list[int]]] = {}
+    cols: dict[tuple[str, float, bool], list[float]] = {}
+    for seed in s.seeds:
+        for mu, norm in variants:
+            model, t = r.fit(name, wr, seed, resample=s.frames_8, sparsity=mu, decoder_norm=norm)
+            counts, spreads = [], []
+            for lab in ("walk", "run"):
+                z = np.concatenate([model.encode(v) for v, m in zip(y, wr) if m.label == lab])
+                sd = z.std(axis=0)
+                counts.append(int((sd > 0.1 * sd.max()).sum()))
+                spreads.append(float(np.sqrt(np.mean(sd**2))))
+            active.setdefault((mu, norm), []).append(counts)
+            w = model.network.first_decoder_weight().detach().double().norm(dim=0).numpy()
+            for key, value in (("rmse", evaluate(model, wr).mean_rmse_deg), ("spread", float(np.mean(spreads))),
+                               ("norm", float(w.mean())), ("norm dev", float(np.abs(w - 1).max())), ("secs", t)):
+                cols.setdefault((key, mu, norm), []).append(value)  # fmt: skip
+    mean_pose = float(np.mean([per_channel(v, np.broadcast_to(np.concatenate(y).mean(axis=0), v.shape)).mean() for v in y]))
+    rows = [[f"{mu:g}", "unit-norm" if norm else "free", " ".join("/".join(map(str, c)) for c in active[(mu, norm)]),
+             pm(cols[("spread", mu, norm)], 3), pm(cols[("norm", mu, norm)], 3), pm(cols[("rmse", mu, norm)], 2),
+             pm(cols[("secs", mu, norm)], 0)] for mu, norm in variants]  # fmt: skip
+    dev = max(max(cols[("norm dev", mu, True)]) for mu in s.mus)
+    top = s.mus[-1]
+    free_shrink = np.mean(cols[("spread", top, False)]) / np.mean(cols[("spread", 0.0, False)])
+    norm_shrink = np.mean(cols[("spread", top, True)]) / np.mean(cols[("spread", 0.0, True)])
+    free_growth = np.mean(cols[("norm", top, False)]) / np.mean(cols[("norm", 0.0, False)])
+    r.section(
         "10. Sparsity",
-        "The walk-and-run model with mu times the mean absolute latent value added to its loss. A latent unit "
-        "counts as active for a movement when its standard deviation over that movement's frames is above 10% of "
-        "the most active unit's.",
-        table(["mu", "active units, walk", "active units, run", "mean rollout RMSE", "train (s)"], rows),
-        R.verdict(
-            "with sparsity a single latent unit suffices per movement",
-            "confirmed" if min(active[1.0]) <= 1 else ("changed" if min(active[1.0]) < min(active[0.0]) else "contradicted"),
-            "active units (walk, run): " + ", ".join(f"mu {mu:g}: {active[mu]}" for mu in active) + ". An L1 penalty "
-            "on the latent alone can be met by shrinking the code and growing the decoder's first weights, so it "
-            "need not switch units off.",
-        ),
+        f"The walk-and-run model of experiment 9 with mu times the mean absolute latent value added to its loss "
+        f"({r.seeds_text}). \"unit-norm\": each latent unit's column of the first decoder weight is projected back "
+        f"to norm 1 after every step (`decoder_norm`; largest deviation after training {dev:.1e}), as the dictionary "
+        "in sparse coding, so that the decoder's first layer cannot grow to undo a smaller code; \"free\": without "
+        "the constraint (the earlier form of this experiment). A latent unit counts as active for a movement when "
+        "its standard deviation over that movement's frames is above 10% of the most active unit's (listed per seed, "
+        f"walk/run). Latent spread: the RMS of the units' standard deviations. The mean pose is {mean_pose:.2f} "
+        "degrees from the trials.",
+        table(["mu", "decoder", "active units per seed", "latent spread", "decoder column norm", "mean rollout RMSE",
+               "train (s)"], rows),  # fmt: skip
+        f"At mu {top:g} the free model's code spread is {free_shrink:.2f} times its mu-0 value and its first "
+        f"decoder columns' norm {free_growth:.2f} times; with unit-norm columns the spread is {norm_shrink:.2f} "
+        "times its mu-0 value"
+        + (", so the later decoder layers still make up for a smaller code." if norm_shrink < SCALE_HELD else "."),
+        r.add(verdict_sparsity(
+            {mu: active[(mu, True)] for mu in s.mus}, {mu: cols[("rmse", mu, True)] for mu in s.mus},
+            [mean_pose] * len(s.seeds), {mu: cols[("spread", mu, True)] for mu in s.mus},
+        )),  # fmt: skip
     )
 
-    head_text = [
+
+def run(settings: Settings, out: Path, *, quick: bool = False) -> Path:
+    """Run every experiment and write ``out/reproduction.md`` (figures in ``out/reproduction/``)."""
+    t_start = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    r = Run(settings, out, quick)
+    exp_depth(r)
+    exp_resample(r)
+    exp_denoise(r)
+    exp_basic(r)
+    dae = exp_integrated(r)
+    exp_missing(r)
+    exp_goal(r, dae)
+    exp_generalisation(r)
+    exp_walk_run(r)
+    exp_sparsity(r)
+    counts = {o: sum(v.outcome == o for v in r.verdicts) for o in OUTCOMES}
+    head = [
         "# Reproducing the research on real data",
         "",
-        f"Written by `benchmarks/reproduce.py{' --quick' if args.quick else ''}` on {today()}, {machine()}; "
-        f"whole run {time.perf_counter() - t_start:.0f} s; seed {SEED}; {steps} training steps per model; "
-        "CMU subject 35 from `../shared/data/cmu35` (35_01 at 120 fps, the other trials at 30 fps); latent 5, "
-        "40 bases, the research's 60,42,25,5 network unless a row says otherwise.",
+        f"Written by `benchmarks/reproduce.py{' --quick' if quick else ''}` on {today()}, {machine()}; "
+        f"whole run {time.perf_counter() - t_start:.0f} s; {r.seeds_text}; {settings.steps} training steps per "
+        f"model; {len(r.cache)} models trained. CMU subject 35 from `../shared/data/cmu35` (35_01 at "
+        f"{r.walk.fps:g} fps, the other trials at 30 fps); latent 5, 40 bases, the research's 60,42,25,5 network "
+        "unless a row says otherwise. Tables give the mean ± standard deviation over seeds.",
+        "",
+        "How a verdict is decided: each model is trained once per seed and comparisons are paired by seed. A "
+        f"difference counts only when its mean exceeds the margin: the larger of a tolerance ({REL_TOL:.0%} of the "
+        f"larger mean error, at least {ABS_TOL:g} degrees; {TIME_TOL:.0%} for training times) and the half-width of "
+        f"its {CONFIDENCE:.0%} t-interval over the seeds. A claimed difference whose interval lies inside the "
+        "tolerance is contradicted (equal within the tolerance); otherwise it is inconclusive. Claims about the "
+        "size of one number use the thresholds their evidence states. A claim of several parts is confirmed when "
+        "every part is, contradicted when a part is and none is confirmed, partly confirmed when parts go both "
+        "ways, inconclusive otherwise.",
         "",
     ]
-    if args.quick:
-        head_text += ["**Quick mode: too few training steps for the verdicts to mean anything.**", ""]
-    head_text += ["## Verdicts", "", table(["claim", "verdict", "evidence"], [list(v) for v in R.verdicts]), ""]
-    text = "\n".join(head_text) + "\n" + "\n\n".join(R.parts) + "\n"
-    (out / "reproduction.md").write_text(text)
-    print(f"wrote {out / 'reproduction.md'} in {time.perf_counter() - t_start:.0f} s")
+    if quick:
+        head += ["**Quick mode: too few training steps for the verdicts to mean anything.**", ""]
+    head += [
+        "Outcomes: " + ", ".join(f"{n} {o}" for o, n in counts.items() if n) + ".",
+        "",
+        "## Verdicts",
+        "",
+        table(["claim", "verdict", "evidence"], [[v.claim, v.outcome, v.evidence] for v in r.verdicts]),
+        "",
+    ]
+    text = "\n".join(head) + "\n" + "\n\n".join(r.parts) + "\n"
+    path = out / "reproduction.md"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+    return path
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="a few steps, two seeds, few trials (seconds, for the tests)")
+    p.add_argument("--out", type=Path, default=ROOT / "docs", help="folder for reproduction.md and its figures")
+    args = p.parse_args(argv)
+    t = time.perf_counter()
+    path = run(QUICK if args.quick else FULL, args.out, quick=args.quick)
+    print(f"wrote {path} in {time.perf_counter() - t:.0f} s")
 
 
 if __name__ == "__main__":

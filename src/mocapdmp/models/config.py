@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..core.errors import ConfigError
@@ -35,6 +35,8 @@ class TrainConfig:
     weighted by their variance, as evaluation measures them; or normalised),
     ae_weight (weight of the plain reconstruction beside the DMP's in ``aedmp``),
     force_weight (lambda of ``aedmp-observer``), sparsity (mu, L1 of the latent),
+    decoder_norm (unit-norm columns of the first decoder weight, so that the
+    sparsity penalty cannot be undone by growing the decoder),
     dmp_layer (rollout|one-step), dmp_weights (closed-form|learned), noise
     (masking|gaussian|salt-pepper|limbs), noise_level, noise_input (indicator:
     a mask input beside the values; inverted: survivors scaled by 1/(1-p);
@@ -70,6 +72,14 @@ class TrainConfig:
     ae_weight: float = 0.1
     force_weight: float = 1.0
     sparsity: float = 0.0
+    decoder_norm: bool = field(
+        default=False,
+        metadata={
+            "help": "Keep each latent unit's column of the first decoder weight at unit norm (as the dictionary "
+            "in sparse coding), so that --sparsity switches units off instead of shrinking the code while the "
+            "decoder grows."
+        },
+    )
     dmp_layer: str = "rollout"
     dmp_weights: str = "closed-form"
     dmp_share: str = "movement"

@@ -219,6 +219,7 @@ def build_network(config: TrainConfig, n_channels: int) -> Autoencoder:
         activation=config.activation,
         tied=config.tied,
         mask_input=config.noise is not None and config.noise_input == "indicator",
+        decoder_norm=config.decoder_norm,
     )
     if config.noise == "masking" and config.noise_input == "research":
         net.input_scale = 1.0 - config.noise_level
@@ -371,6 +372,7 @@ class Trainer:
                     raise DataError(f"training diverged at step {step} (loss {loss.item()}); try a smaller --lr")
                 loss.backward()
                 self.opt.step()
+                self.net.project()  # --decoder-norm: back onto unit-norm decoder columns
                 values = {k: float(v.detach()) for k, v in terms.items()}
                 for k, v in values.items():
                     self.history.setdefault(k, []).append(v)

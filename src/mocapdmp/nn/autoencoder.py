@@ -5,6 +5,10 @@ latent size, a linear code), decoder mirrored with a linear output. With
 ``mask_input`` the encoder also reads a 0/1 indicator per channel (1 =
 observed), so it knows which inputs are missing instead of guessing from a
 zero; with ``tied`` the decoder reuses the encoder's weights transposed.
+With ``decoder_norm`` the first decoder layer's weight columns (one per
+latent unit) are kept at unit norm, as the dictionary in sparse coding is:
+otherwise an L1 penalty on the code can be met by shrinking the code and
+growing those weights, without switching any unit off.
 """
 
 from __future__ import annotations
@@ -45,6 +49,9 @@ class Autoencoder(nn.Module):
         Decoder weights are the encoder's, transposed (separate biases).
     mask_input : bool
         The encoder takes ``(x * mask, mask)``: twice the inputs.
+    decoder_norm : bool
+        Keep each latent unit's column of the first decoder weight at unit norm
+        (call :meth:`project` after every optimiser step).
     """
 
     def __init__(
@@ -55,6 +62,7 @@ class Autoencoder(nn.Module):
         activation: str = "tanh",
         tied: bool = False,
         mask_input: bool = False,
+        decoder_norm: bool = False,
     ) -> None:
         super().__init__()
         if not layers:
@@ -67,6 +75,7 @@ class Autoencoder(nn.Module):
         self.act = get_activation(activation)
         self.tied = bool(tied)
         self.mask_input = bool(mask_input)
+        self.decoder_norm = bool(decoder_norm)
         n_in = self.n_channels * (2 if mask_input else 1)
         dims = [n_in, *self.sizes]
         self.encoder = nn.ModuleList(nn.Linear(a, b) for a, b in zip(dims[:-1], dims[1:]))
@@ -90,6 +99,26 @@ class Autoencoder(nn.Module):
             for layer in self.decoder:
                 nn.init.xavier_uniform_(layer.weight)
                 nn.init.zeros_(layer.bias)
+        self.project()
+
+    def first_decoder_weight(self) -> torch.Tensor:
+        """The weight that maps the code to the first decoder layer, shape (hidden, latent).
+
+        With ``tied`` it is a transposed view of the encoder's last weight.
+        """
+        return self.encoder[-1].weight.t() if self.tied else self.decoder[0].weight
+
+    @torch.no_grad()
+    def project(self) -> None:
+        """Rescale the first decoder weight's columns to unit norm (with ``decoder_norm``; else nothing).
+
+        The projection step of projected gradient descent: applied after each
+        optimiser step it keeps the constraint exact, whatever the optimiser.
+        """
+        if not self.decoder_norm:
+            return
+        w = self.first_decoder_weight()
+        w.div_(w.norm(dim=0, keepdim=True).clamp_min(1e-12))
 
     def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         """Latent codes (..., latent) of frames (..., C); ``mask`` 1 where observed."""
