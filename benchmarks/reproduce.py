@@ -69,6 +69,9 @@ GOAL_ASKED_DEG = 20.0  # experiment 7: the knee bent 20 degrees more at the goal
 NO_EFFECT, AN_EFFECT = 0.25, 0.5  # ... "no effect" below a quarter of that, an effect above half
 LATENT_WORKS_DEG, LATENT_NO_EFFECT_DEG = 1.0, 0.25  # ... a latent goal shift "works" above 1 degree RMS change
 SOLVED_DEG = 1.0  # ... a solved goal matches its request within 1 degree
+MASKING = 0.05  # experiments 3 and 5: the research's masking-noise level
+LIMBS = 0.5  # experiment 6: probability of dropping a limb in training
+ACTIVE = 0.1  # experiment 10: a latent unit is active above this fraction of the most active unit's spread
 SCALE_HELD = 0.5  # experiment 10: the code "kept its scale" when its spread did not fall below half of mu 0's
 
 
@@ -525,14 +528,14 @@ def exp_denoise(r: Run) -> None:
     clean, noisy = [], []
     for seed in s.seeds:
         c, _ = r.fit("walk", [walk], seed, model="ae")
-        n, _ = r.fit("walk", [walk], seed, model="ae", noise="masking", noise_level=0.05, noise_input="research")
+        n, _ = r.fit("walk", [walk], seed, model="ae", noise="masking", noise_level=MASKING, noise_input="research")
         clean.append(recon_rmse(c, walk)[0])
         noisy.append(recon_rmse(n, walk)[0])
     r.section(
         "3. The reconstruction cost of denoising",
-        f"[60,42,25,5] `ae` on 35_01, {s.steps} steps, {r.seeds_text}, without and with masking noise 0.05 (the "
-        "research's form: inputs zeroed, first-layer weights scaled by 0.95 at test time).",
-        table(["training", "clean reconstruction RMSE"], [["no noise", pm(clean)], ["masking 0.05", pm(noisy)]]),
+        f"[60,42,25,5] `ae` on 35_01, {s.steps} steps, {r.seeds_text}, without and with masking noise {MASKING:g} (the "
+        f"research's form: inputs zeroed, first-layer weights scaled by {1 - MASKING:g} at test time).",
+        table(["training", "clean reconstruction RMSE"], [["no noise", pm(clean)], [f"masking {MASKING:g}", pm(noisy)]]),
         r.add(verdict_denoise_cost(clean, noisy)),
     )
 
@@ -568,7 +571,7 @@ def exp_integrated(r: Run) -> dict[int, Any]:
         for layers in s.nets:
             for noise in (None, "masking"):
                 for kind in ("aedmp-observer", "aedmp"):
-                    kw = {"noise": "masking", "noise_input": "research"} if noise else {}
+                    kw = {"noise": "masking", "noise_level": MASKING, "noise_input": "research"} if noise else {}
                     model, t = r.fit("walk", [walk], seed, model=kind, layers=layers, **kw)
                     roll.setdefault((layers, noise, kind), []).append(evaluate(model, [walk]).mean_rmse_deg)
                     secs.setdefault((layers, noise, kind), []).append(t)
@@ -580,7 +583,7 @@ def exp_integrated(r: Run) -> dict[int, Any]:
     r.section(
         "5. Non-integrated (observer) against integrated AE-DMP",
         f"Free-rollout RMSE on 35_01 (degrees), {s.steps} steps, {r.seeds_text}, with and without masking noise "
-        f"0.05; the walk's mean pose is {mean_pose:.3f} degrees from it. The loss figure is seed {s.seeds[0]}'s "
+        f"{MASKING:g}; the walk's mean pose is {mean_pose:.3f} degrees from it. The loss figure is seed {s.seeds[0]}'s "
         "denoising integrated model.",
         table(["model", "layers", "noise", "rollout RMSE", "train (s)"], rows),
         r.figure("loss", dae[s.seeds[0]], [walk], "exp5-loss"),
@@ -596,7 +599,7 @@ def exp_missing(r: Run) -> None:
     methods = ("dae", "latent", "mean")
     errs: dict[tuple[str, str, str], list[float]] = {}
     for seed in s.seeds:
-        dae, _ = r.fit("walk", [walk], seed, model="aedmp", noise="limbs", noise_level=0.5)
+        dae, _ = r.fit("walk", [walk], seed, model="aedmp", noise="limbs", noise_level=LIMBS)
         for part in s.parts:
             chans = resolve_channels(part, r.sk)
             for m in motions:
@@ -610,11 +613,11 @@ def exp_missing(r: Run) -> None:
         for part in s.parts
     }
     header = ["missing", "channels"] + [f"{m.name} {meth}" for m in motions for meth in methods]
-    first, _ = r.fit("walk", [walk], s.seeds[0], model="aedmp", noise="limbs", noise_level=0.5)
+    first, _ = r.fit("walk", [walk], s.seeds[0], model="aedmp", noise="limbs", noise_level=LIMBS)
     fig_channel = "rtibia.rx" if "rtibia" in s.parts else resolve_channels(s.parts[0], r.sk)[0]
     r.section(
         "6. Missing-joint reconstruction with the denoising AE-DMP",
-        f"An `aedmp` trained on 35_01 ({walk.fps:g} fps) with limb-dropping noise, {r.seeds_text}; the joint is "
+        f"An `aedmp` trained on 35_01 ({walk.fps:g} fps) with limb-dropping noise {LIMBS:g}, {r.seeds_text}; the joint is "
         f"missing in every frame of the training walk and of {len(held)} held-out walk{'s' if len(held) > 1 else ''} "
         + ("(30 fps)" if walk.fps == 30 else f"(30 fps, resampled to the model's {walk.fps:g} fps and back)")
         + ("" if s.clip_6 is None else f", the first {s.clip_6 / 30:.1f} s of each")
@@ -790,7 +793,7 @@ def exp_sparsity(r: Run) -> None:
             for lab in ("walk", "run"):
                 z = np.concatenate([model.encode(v) for v, m in zip(y, wr) if m.label == lab])
                 sd = z.std(axis=0)
-                counts.append(int((sd > 0.1 * sd.max()).sum()))
+                counts.append(int((sd > ACTIVE * sd.max()).sum()))
                 spreads.append(float(np.sqrt(np.mean(sd**2))))
             active.setdefault((mu, norm), []).append(counts)
             w = model.network.first_decoder_weight().detach().double().norm(dim=0).numpy()
@@ -813,7 +816,7 @@ def exp_sparsity(r: Run) -> None:
         f"to norm 1 after every step (`decoder_norm`; largest deviation after training {dev:.1e}), as the dictionary "
         "in sparse coding, so that the decoder's first layer cannot grow to undo a smaller code; \"free\": without "
         "the constraint (the earlier form of this experiment). A latent unit counts as active for a movement when "
-        "its standard deviation over that movement's frames is above 10% of the most active unit's (listed per seed, "
+        f"its standard deviation over that movement's frames is above {ACTIVE:.0%} of the most active unit's (listed per seed, "
         f"walk/run). Latent spread: the RMS of the units' standard deviations. The mean pose is {mean_pose:.2f} "
         "degrees from the trials.",
         table(["mu", "decoder", "active units per seed", "latent spread", "decoder column norm", "mean rollout RMSE",
