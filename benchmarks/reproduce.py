@@ -8,7 +8,7 @@ the numbers decide: ``confirmed``, ``contradicted``, ``inconclusive``, or
 and every sentence of evidence in the report comes from the run that writes
 it.
 
-    python benchmarks/reproduce.py [--quick] [--out DIR]
+    python benchmarks/reproduce.py [--quick] [--out DIR] [--threads N]
 
 ``--quick`` (what the tests run) uses a handful of training steps, two seeds
 and a few trials: it runs every experiment's code path, and its verdicts are
@@ -35,12 +35,13 @@ import argparse
 import math
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -832,27 +833,28 @@ def exp_sparsity(r: Run) -> None:
     )
 
 
-def run(settings: Settings, out: Path, *, quick: bool = False) -> Path:
+def run(settings: Settings, out: Path, *, quick: bool = False, progress: Callable[[str], None] | None = None) -> Path:
     """Run every experiment and write ``out/reproduction.md`` (figures in ``out/reproduction/``)."""
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     r = Run(settings, out, quick)
-    exp_depth(r)
-    exp_resample(r)
-    exp_denoise(r)
-    exp_basic(r)
-    dae = exp_integrated(r)
-    exp_missing(r)
-    exp_goal(r, dae)
-    exp_generalisation(r)
-    exp_walk_run(r)
-    exp_sparsity(r)
+    dae: dict[int, Any] = {}
+    steps: list[Callable[[], Any]] = [
+        lambda: exp_depth(r), lambda: exp_resample(r), lambda: exp_denoise(r), lambda: exp_basic(r),
+        lambda: dae.update(exp_integrated(r)), lambda: exp_missing(r), lambda: exp_goal(r, dae),
+        lambda: exp_generalisation(r), lambda: exp_walk_run(r), lambda: exp_sparsity(r),
+    ]  # fmt: skip
+    for i, step in enumerate(steps, 1):
+        step()
+        if progress is not None:
+            progress(f"experiment {i} done at {time.perf_counter() - t_start:.0f} s")
     counts = {o: sum(v.outcome == o for v in r.verdicts) for o in OUTCOMES}
     head = [
         "# Reproducing the research on real data",
         "",
         f"Written by `benchmarks/reproduce.py{' --quick' if quick else ''}` on {today()}, {machine()}; "
-        f"whole run {time.perf_counter() - t_start:.0f} s; {r.seeds_text}; {settings.steps} training steps per "
+        f"torch threads {torch.get_num_threads()}; whole run {time.perf_counter() - t_start:.0f} s; {r.seeds_text}; "
+        f"{settings.steps} training steps per "
         f"model; {len(r.cache)} models trained. CMU subject 35 from `../shared/data/cmu35` (35_01 at "
         f"{r.walk.fps:g} fps, the other trials at 30 fps); latent 5, 40 bases, the research's 60,42,25,5 network "
         "unless a row says otherwise. Tables give the mean ± standard deviation over seeds.",
@@ -889,9 +891,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     p.add_argument("--quick", action="store_true", help="a few steps, two seeds, few trials (seconds, for the tests)")
     p.add_argument("--out", type=Path, default=ROOT / "docs", help="folder for reproduction.md and its figures")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads (default 1: these small networks gain nothing from more, and a shared "
+                   "machine makes several threads wait on each other)")  # fmt: skip
     args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
     t = time.perf_counter()
-    path = run(QUICK if args.quick else FULL, args.out, quick=args.quick)
+    path = run(QUICK if args.quick else FULL, args.out, quick=args.quick, progress=lambda m: print(m, file=sys.stderr))
     print(f"wrote {path} in {time.perf_counter() - t:.0f} s")
 
 

@@ -195,7 +195,18 @@ def test_sparsity_verdict():
 # -- the quick run ---------------------------------------------------------------------------------------------
 
 
-def test_quick_run_covers_every_experiment(cmu35, tmp_path):
+@pytest.fixture()
+def one_thread():  # type: ignore[no-untyped-def]
+    """What the script's main() does: one torch thread (tiny networks, a shared machine)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def test_quick_run_covers_every_experiment(cmu35, tmp_path, one_thread):
     path = rp.run(rp.QUICK, tmp_path, quick=True)
     text = path.read_text()
     assert re.findall(r"^## (\d+)\. ", text, flags=re.M) == [str(i) for i in range(1, 11)]
