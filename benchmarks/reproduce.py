@@ -157,21 +157,12 @@ def not_higher(claim: str, x: Sequence[float], y: Sequence[float], *, tol: float
     return Part(claim, outcome, detail)
 
 
-def small(claim: str, values: Sequence[float], *, ok: float, bad: float, exact: bool = False, digits: int = 2) -> Part:
-    """Part for "the value is small": confirmed below ``ok``, contradicted above ``bad`` (95% interval).
-
-    ``exact``: the value has no seed-to-seed spread (a deterministic computation).
-    """
+def small(claim: str, values: Sequence[float], *, ok: float, bad: float, digits: int = 2) -> Part:
+    """Part for "the value is small": confirmed below ``ok``, contradicted above ``bad`` (95% interval)."""
     a = np.asarray(values, dtype=float)
-    m, h = float(a.mean()), 0.0 if exact else half_width(a)
-    if m + h < ok:
-        outcome = CONFIRMED
-    elif m - h > bad:
-        outcome = CONTRADICTED
-    else:
-        outcome = INCONCLUSIVE
-    spread = "" if exact else f" ± {num(h, digits)}"
-    return Part(claim, outcome, f"{m:.{digits}f}{spread}; below {ok:g} confirms, above {bad:g} contradicts")
+    m, h = float(a.mean()), half_width(a)
+    outcome = CONFIRMED if m + h < ok else CONTRADICTED if m - h > bad else INCONCLUSIVE
+    return Part(claim, outcome, f"{m:.{digits}f} ± {num(h, digits)}; below {ok:g} confirms, above {bad:g} contradicts")
 
 
 def large(claim: str, values: Sequence[float], *, ok: float, bad: float, digits: int = 2) -> Part:

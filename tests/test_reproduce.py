@@ -64,7 +64,7 @@ def test_not_higher_small_and_large_go_each_way():
     assert rp.not_higher("c", [1.0, 1.5, 0.8], [1.0, 1.0, 1.0], tol=0.1).outcome == I
     assert rp.small("c", [0.1, 0.2, 0.15], ok=1, bad=2).outcome == C
     assert rp.small("c", [5.0, 5.1, 4.9], ok=1, bad=2).outcome == X
-    assert rp.small("c", [1.5], ok=1, bad=2, exact=True).outcome == I
+    assert rp.small("c", [0.5, 2.5, 1.5], ok=1, bad=2).outcome == I
     assert rp.large("c", [5.0, 5.1, 4.9], ok=1, bad=0.5).outcome == C
     assert rp.large("c", [0.1, 0.2, 0.15], ok=1, bad=0.5).outcome == X
     assert rp.large("c", [0.1, 3.0, 0.5], ok=1, bad=0.5).outcome == I
