@@ -86,6 +86,9 @@ class TrainConfig:
                                              section="network", metavar="SIZES")  # fmt: skip
     activation: str = setting("tanh", "Hidden-layer activation.", section="network", choices=("tanh", "softsign", "sin"))
     tied: bool = setting(False, "Decoder weights are the encoder's, transposed.", section="network")
+    decoder_norm: bool = setting(False, "Keep each latent unit's column of the first decoder weight at unit norm "
+                                 "(the dictionary of sparse coding), so that --sparsity cannot be undone by growing "
+                                 "the decoder.", section="network")  # fmt: skip
     # training
     steps: int = setting(3000, "Training steps.", section="training", metavar="N", min=0)
     lr: float = setting(1e-2, "Learning rate (Adadelta: the thesis used 0.1).", section="training", metavar="LR")
