@@ -51,6 +51,18 @@ def blocks(path: Path) -> list[tuple[int, str, str]]:
     return out
 
 
+RUN_ELSEWHERE = {"docs/bvh.md": "tests/io/test_bvh.py"}  # its snippet reads the shared data by its own path
+
+
+def test_every_document_with_commands_is_run():
+    for path in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        name = path.relative_to(ROOT).as_posix()
+        if blocks(path):
+            assert name in DOCUMENTS or name in RUN_ELSEWHERE, f"{name} has commands no test runs"
+    for name, test in RUN_ELSEWHERE.items():
+        assert name in (ROOT / test).read_text(), (name, test)
+
+
 def test_the_documents_have_commands():
     for doc in DOCUMENTS:
         found = blocks(ROOT / doc)
