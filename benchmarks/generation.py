@@ -54,7 +54,7 @@ def main() -> None:
     motions += [read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label="run") for n in RUNS]
     rows, goal_rows = [], []
     for name, kw, frames, center in (
-        ("rhythmic AE-DMP", dict(rhythmic=True, n_bases=20), 150, 75),
+        ("rhythmic AE-DMP", dict(dmp_type="rhythmic", n_bases=20), 150, 75),
         ("discrete AE-DMP, resampled to 100 frames", dict(resample=100), 100, 50),
     ):
         t = time.perf_counter()
@@ -66,7 +66,7 @@ def main() -> None:
         x = model.decode(b.z)
         n = frames // 5
         jog = model.decode(blend(model, "walk", "run", eta=0.5, frames=frames).z)
-        if kw.get("rhythmic"):
+        if kw.get("dmp_type") == "rhythmic":
             # rhythmic movements walk on: compare with the best-aligned stretch of their limit cycle
             long_walk = model.generate_values("walk", frames=3 * frames)[frames:]
             long_run = model.generate_values("run", frames=3 * frames)[frames:]

@@ -32,7 +32,9 @@ def test_every_setting_is_an_option_with_its_default_and_file_key():
     for s in TrainConfig.settings():
         assert s.cli in text, s.name
         assert s.dotted in text, s.name  # the key a --config file uses
-    assert "[default: 40; in a --config file: dmp.basis]" in text
+    assert "[default: 3000; in a --config file: training.steps]" in text
+    assert "[default: auto; in a --config file: dmp.type]" in text
+    assert "--rhythmic" in text  # the older name of --dmp rhythmic
 
 
 def test_options_file_and_overrides_in_order_of_precedence(walk, tmp_path):
@@ -43,8 +45,9 @@ def test_options_file_and_overrides_in_order_of_precedence(walk, tmp_path):
     r = train(walk, out, "--config", cfg, "--basis", 14, "--set", "dmp.rhythmic=false")
     assert r.exit_code == 0, r.stderr
     c = stored(out)
-    assert (c.model, c.n_bases, c.rhythmic, c.channels) == ("dmp", 14, False, ("right-leg",))
-    assert c == TrainConfig(model="dmp", n_bases=14, channels=("right-leg",))
+    # dmp.rhythmic is the older name of dmp.type: true is rhythmic, false discrete
+    assert (c.model, c.n_bases, c.dmp_type, c.channels) == ("dmp", 14, "discrete", ("right-leg",))
+    assert c == TrainConfig(model="dmp", n_bases=14, channels=("right-leg",), dmp_type="discrete")
 
 
 def test_info_config_is_a_config_file_that_reproduces_the_checkpoint(walk, tmp_path):

@@ -39,7 +39,8 @@ def test_train_save_load_bit_for_bit(walk_120, tmp_path):
 
 
 def test_evaluate_free_rollout(walk_120):
-    model = train([walk_120], TrainConfig(model="dmp", n_bases=40))
+    # a discrete DMP reproduces its one demonstration closely (--dmp auto would pick rhythmic for a walk)
+    model = train([walk_120], TrainConfig(model="dmp", n_bases=40, dmp_type="discrete"))
     result = evaluate(model, [walk_120])
     score = result.motions[0]
     assert score.frames == 358 and len(score.rmse_deg) == 50
@@ -49,7 +50,7 @@ def test_evaluate_free_rollout(walk_120):
 
 
 def test_generated_motion_is_complete(walk_120):
-    model = train([walk_120], TrainConfig(model="dmp", n_bases=20))
+    model = train([walk_120], TrainConfig(model="dmp", n_bases=20, dmp_type="discrete"))
     g = model.generate(tau=2.0)
     assert g.n_frames == 715 and g.is_complete and g.fps == 120
     # non-modelled channels are the stored means (in place)
@@ -70,7 +71,7 @@ def test_unknown_movement_and_newer_checkpoint(walk_120, tmp_path):
 
 
 def test_rhythmic_model_walks_any_number_of_cycles(cmu35_30fps):
-    model = train([cmu35_30fps[n] for n in (1, 2, 3)], TrainConfig(model="dmp", rhythmic=True, n_bases=20))
+    model = train([cmu35_30fps[n] for n in (1, 2, 3)], TrainConfig(model="dmp", dmp_type="rhythmic", n_bases=20))
     mv = model.movement("walk")
     g = model.generate(cycles=8)
     assert g.n_frames == int(round(8 * mv.dmp.period_ * 30)) + 1

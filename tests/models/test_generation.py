@@ -19,7 +19,7 @@ def walk_run(cmu35_30fps):
 
 @pytest.fixture(scope="module")
 def rhythmic_dmp(walk_run):
-    return train(walk_run, TrainConfig(model="dmp", rhythmic=True, n_bases=20))
+    return train(walk_run, TrainConfig(model="dmp", dmp_type="rhythmic", n_bases=20))
 
 
 @pytest.fixture(scope="module")

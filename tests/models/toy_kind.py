@@ -16,7 +16,7 @@ import torch
 
 from mocapdmp.core.checkpoint import Checkpoint
 from mocapdmp.models.base import Model
-from mocapdmp.models.basic import fit_movement
+from mocapdmp.models.basic import fit_movements
 from mocapdmp.models.config import TrainConfig
 from mocapdmp.models.data import TrainingData
 
@@ -53,6 +53,5 @@ class ToyScaledModel(Model):
         frames = data.frames
         model = cls(config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels,
                     fps=data.fps, mean_=frames.mean(axis=0), std_=np.maximum(frames.std(axis=0), 1e-6))  # fmt: skip
-        for lab in data.labels:
-            model.movements[lab.label] = fit_movement(config, lab, model.encode(lab.demos))
+        fit_movements(model, data)
         return model

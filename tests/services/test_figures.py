@@ -16,7 +16,7 @@ from ..cli.helpers import run
 @pytest.fixture(scope="module")
 def tiny(cmu35_30fps):
     motions = [cmu35_30fps[1], cmu35_30fps[2], cmu35_30fps[17], cmu35_30fps[19]]
-    model = train(motions, TrainConfig(layers=(12, 3), latent=3, steps=30, n_bases=10, rhythmic=True))
+    model = train(motions, TrainConfig(layers=(12, 3), latent=3, steps=30, n_bases=10, dmp_type="rhythmic"))
     return model, tuple(motions)
 
 

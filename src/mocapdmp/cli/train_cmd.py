@@ -18,12 +18,13 @@ import typer
 
 from ..core.errors import ConfigError
 from ..core.options import coerce, optional_inner, split_pairs
-from ..models.config import Setting, TrainConfig
+from ..models.config import ALIASES, Alias, Setting, TrainConfig
 from ._common import command, err, out
 from .app import ForceOption, app
 from .models_cmds import AsfOption, FpsInOption, InputsArg, show_notes, split_names
 
 PREFIX = "set_"
+ALIAS_PREFIX = "alias_"
 
 
 def escape(text: str) -> str:
@@ -62,6 +63,14 @@ def _parameter(s: Setting) -> inspect.Parameter:
     return inspect.Parameter(PREFIX + s.name, inspect.Parameter.KEYWORD_ONLY, annotation=Annotated[kind, option], default=None)
 
 
+def _alias_parameter(a: Alias) -> inspect.Parameter:
+    """A ``--name/--no-name`` flag for an older name of a setting (:data:`mocapdmp.models.config.ALIASES`)."""
+    option = typer.Option(f"{a.cli}/--no-{a.cli[2:]}", help=escape(a.help + f" [in a --config file: {a.dotted}]"),
+                          show_default=False)  # fmt: skip
+    name = ALIAS_PREFIX + a.dotted.replace(".", "_")
+    return inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, annotation=Annotated[Optional[bool], option], default=None)
+
+
 def config_from_options(
     values: dict[str, Any], *, config_file: Path | None = None, overrides: list[str] | None = None, base: TrainConfig | None = None
 ) -> TrainConfig:
@@ -78,6 +87,14 @@ def config_from_options(
             if s.name == "channels":
                 value = split_names(value)
             given[s.dotted] = coerce(value, s.annotation, what=s.cli)
+        for a in ALIASES:
+            flag = values.get(ALIAS_PREFIX + a.dotted.replace(".", "_"))
+            if flag is None:
+                continue
+            value = dict(a.values)[flag]
+            if given.get(a.target, value) != value:
+                raise ConfigError(f"{a.cli if flag else '--no-' + a.cli[2:]} contradicts the {a.target} option given")
+            given[a.target] = value
         config = config.with_values(given, what="option")
         if overrides:
             config = config.with_values(split_pairs(overrides, option="--set"), what="--set")
@@ -167,7 +184,7 @@ def _register() -> None:
     """Give ``train_cmd`` one generated option per setting and register it as ``train``."""
     signature = inspect.signature(train_cmd, eval_str=True)
     fixed = [p for p in signature.parameters.values() if p.kind is not inspect.Parameter.VAR_KEYWORD]
-    params = fixed + [_parameter(s) for s in TrainConfig.settings()]
+    params = fixed + [_parameter(s) for s in TrainConfig.settings()] + [_alias_parameter(a) for a in ALIASES]
 
     @functools.wraps(train_cmd)
     def wrapper(**kwargs: Any) -> None:

@@ -16,6 +16,11 @@ Transformation system::
 
     tau^2 ydd = alpha (beta (g - y) - tau yd) + f(s),   alpha = 10, beta = alpha / 4
 
+Rhythmic movements: :func:`align_phases` puts demonstrations that start
+anywhere in their cycle on one phase, :func:`phase_of_state` finds a pose's
+phase on a limit cycle, and :mod:`.distribution` holds the distribution over
+a movement's parameters, conditioning on observed frames and sampling.
+
 Everything numeric is a pure function (:mod:`.basis`, :mod:`.fit`,
 :mod:`.system`); :class:`DiscreteDMP` and :class:`RhythmicDMP` only hold
 parameters and call them. Arrays are ``(T, C)`` (frames, channels) or
@@ -35,7 +40,7 @@ from .basis import (
 )
 from .discrete import DiscreteDMP
 from .fit import DEFAULT_REGULARIZATION, FITS, FitProblem, derivatives, fit_weights, ridge_solve, target_force
-from .rhythmic import RhythmicDMP, estimate_period
+from .rhythmic import RhythmicDMP, align_phases, estimate_period, phase_of_state
 from .state import dmp_from_state, dmp_state
 from .system import RolloutOperator, drive, rollout_loop, rollout_matrix, rollout_operator, rollout_varying, transition
 
@@ -47,6 +52,7 @@ __all__ = [
     "FitProblem",
     "RhythmicDMP",
     "RolloutOperator",
+    "align_phases",
     "canonical_phase",
     "derivatives",
     "dmp_from_state",
@@ -58,6 +64,7 @@ __all__ = [
     "gaussian_basis",
     "gaussian_centres",
     "gaussian_widths",
+    "phase_of_state",
     "ridge_solve",
     "rollout_loop",
     "rollout_matrix",

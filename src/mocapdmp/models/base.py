@@ -21,13 +21,18 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from ..core.checkpoint import Checkpoint, MovementState
-from ..core.errors import ConfigError, DataError, UnknownNameError
+from ..core.errors import ConfigError, DataError, FileFormatError, UnknownNameError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
 from ..dmp import DiscreteDMP, RhythmicDMP, dmp_from_state, dmp_state
+from ..dmp.distribution import (
+    WeightDistribution, fit_phase, observed_start, posterior, pullback_factor, sample_within, split_theta,
+)  # fmt: skip
 from ..dmp.fit import derivatives
+from ..dmp.rhythmic import phase_of_state
 from .config import TrainConfig
 from .data import DEFAULT_LABEL, TrainingData, model_values
+from .periodic import angle_weights, joint_limits
 from .rootmotion import DERIVED, heading, integrate
 
 if TYPE_CHECKING:
@@ -38,12 +43,24 @@ DMP = DiscreteDMP | RhythmicDMP
 
 @dataclass
 class Movement:
-    """One movement of a model: its DMP in the model's space and how to fill the other channels."""
+    """One movement of a model: its DMP in the model's space and how to fill the other channels.
+
+    A rhythmic movement fitted to its demonstrations' phases also keeps the
+    distribution of their parameters (``distribution``, for sampling), how far
+    its own demonstrations leave the skeleton's joint limits (``limit_excess``,
+    (C,)) and a factor of the decoder's pull-back metric (``metric``, (K, K));
+    all three are None in checkpoints from before they were kept.
+    """
 
     label: str
     dmp: DMP
     fill: np.ndarray
     names: tuple[str, ...] = ()
+    distribution: WeightDistribution | None = None
+    limit_excess: np.ndarray | None = None
+    metric: np.ndarray | None = None
+    cycle: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """The limit cycle decoded to the modelled channels (M, C): a cache, never stored."""
 
     @property
     def dt(self) -> float:
@@ -65,7 +82,11 @@ class Movement:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """A motion and the model's free rollout of it, both in degrees on the modelled channels."""
+    """A motion and the model's free rollout of it, both in degrees on the modelled channels.
+
+    ``observed``: how many of the first frames the model saw (0: only the first state);
+    those frames of ``generated`` are the observed ones.
+    """
 
     name: str
     label: str
@@ -74,6 +95,17 @@ class Reproduction:
     channels: tuple[str, ...]
     fps: float
     notes: tuple[str, ...] = ()
+    observed: int = 0
+
+
+@dataclass(frozen=True)
+class Samples:
+    """New variants of a movement: each one's values (T_i, C) and period (s), and what rejection cost."""
+
+    values: tuple[np.ndarray, ...]
+    periods: np.ndarray
+    rejected: int
+    shrunk: int
 
 
 @dataclass
@@ -170,6 +202,13 @@ class Model(ABC):
         for m in self.movements.values():
             arrays, attrs = dmp_state(m.dmp)
             arrays = {**arrays, "fill": m.fill, "names": np.array(m.names, dtype=object)}
+            if m.distribution is not None:
+                dist_arrays, dist_attrs = m.distribution.state()
+                arrays.update(dist_arrays)
+                attrs = {**attrs, **dist_attrs}
+            for key in ("limit_excess", "metric"):
+                if getattr(m, key) is not None:
+                    arrays[key] = getattr(m, key)
             movements.append(MovementState(label=m.label, arrays=arrays, attrs=attrs))
         params = self.extra_params()
         if self.training_frames is not None:
@@ -187,7 +226,22 @@ class Model(ABC):
             arrays = dict(state.arrays)
             fill = np.asarray(arrays.pop("fill"))
             names = tuple(n.decode() if isinstance(n, bytes) else str(n) for n in arrays.pop("names", np.array([])))
-            movements[state.label] = Movement(state.label, dmp_from_state(arrays, state.attrs), fill, names)
+            try:
+                distribution = WeightDistribution.from_state(arrays, state.attrs)
+            except (ConfigError, KeyError) as exc:
+                raise FileFormatError(f"movement {state.label!r}: its distribution is damaged ({exc})") from None
+            dmp = dmp_from_state(arrays, state.attrs)
+            excess, metric = arrays.get("limit_excess"), arrays.get("metric")
+            K = dmp.weights_.shape[1]
+            if excess is not None and np.shape(excess) != (len(checkpoint.channels),):
+                raise FileFormatError(f"movement {state.label!r}: limit_excess should have one value per channel")
+            if metric is not None and np.shape(metric) != (K, K):
+                raise FileFormatError(f"movement {state.label!r}: metric should have shape ({K}, {K})")
+            if distribution is not None and distribution.mean.shape != ((dmp.weights_.shape[0] + 1) * K,):
+                raise FileFormatError(f"movement {state.label!r}: its distribution does not fit its DMP")
+            movements[state.label] = Movement(
+                state.label, dmp, fill, names, distribution=distribution, limit_excess=excess, metric=metric
+            )
         base = dict(
             config=TrainConfig.from_json(checkpoint.config), skeleton=checkpoint.skeleton,
             channels=tuple(checkpoint.channels), fill_channels=tuple(checkpoint.fill_channels),
@@ -235,19 +289,23 @@ class Model(ABC):
         start: tuple[np.ndarray, np.ndarray] | None = None,
         goal: np.ndarray | None = None,
         dt: float | None = None,
+        phase: float | None = None,
     ) -> np.ndarray:
         """The movement's DMP rolled out in the model's space, shape (T, K).
 
         ``start`` is a ``(z0, zd0)`` state and ``goal`` a goal in that space
-        (:meth:`encode_state`, :func:`mocapdmp.models.generation.solve_goal`).
+        (:meth:`encode_state`, :func:`mocapdmp.models.generation.solve_goal`);
+        ``phase`` the start phase of a rhythmic movement (:meth:`phase_of`; default 0,
+        where its stored start is).
         """
         mv = self.movement(label)
         y0, yd0 = (None, None) if start is None else start
         if mv.rhythmic:
             assert isinstance(mv.dmp, RhythmicDMP)
-            return mv.dmp.rollout(n_frames=frames, cycles=cycles, tau=tau, y0=y0, yd0=yd0, goal=goal, dt=dt)
+            return mv.dmp.rollout(n_frames=frames, cycles=cycles, tau=tau, y0=y0, yd0=yd0, goal=goal, dt=dt,
+                                  phase=0.0 if phase is None else float(phase))  # fmt: skip
         if cycles is not None:
-            raise ConfigError(f"movement {mv.label!r} is a discrete DMP: --cycles needs a model trained with --rhythmic")
+            raise ConfigError(f"movement {mv.label!r} is a discrete DMP: --cycles needs a rhythmic one (--dmp rhythmic)")
         return mv.dmp.rollout(n_frames=frames, tau=tau, y0=y0, yd0=yd0, goal=goal, dt=dt)
 
     def generate_values(self, label: str | None = None, **kwargs: Any) -> np.ndarray:
@@ -303,11 +361,17 @@ class Model(ABC):
             zd0 = np.zeros(z.shape[1])
         return z, z[0], zd0, z[-1]
 
-    def reproduce(self, motion: Motion, *, goal: str = "own") -> Reproduction:
-        """Free rollout of ``motion``: from its first state, with its own goal (or the stored one).
+    def reproduce(self, motion: Motion, *, goal: str = "stored", observe: int = 0) -> Reproduction:
+        """The model's rollout of ``motion`` from its first state (or from its first ``observe`` frames).
 
-        No teacher forcing: the model gets only the start state and the goal.
-        The motion is resampled to the movement's frame rate first if needed.
+        No teacher forcing. ``goal="stored"`` (the default) uses only what the
+        model knows: the movement's stored goal (a rhythmic movement's anchor),
+        and for a rhythmic movement the start phase of the motion's first pose
+        (:meth:`phase_of`) at the movement's period. ``goal="own"`` takes the goal
+        from the motion itself (its last frame; a rhythmic movement's mean over
+        every frame): it sees the whole motion, so it is no prediction. With
+        ``observe=K`` the first K frames are given (:meth:`predict`). The motion is
+        resampled to the movement's frame rate first if needed.
         """
         model_values(motion.frames(0, 1), self.channels)  # the channels match, before anything else
         label = self.label_for(motion)
@@ -319,15 +383,148 @@ class Model(ABC):
         truth = model_values(at_rate, self.channels)
         if np.isnan(truth).any():
             raise DataError(f"motion {motion.name!r} has missing values; evaluate needs complete motions")
-        z, z0, zd0, z_goal = self.encode_state(truth, mv.dt)
-        if goal == "own":
-            g = z.mean(axis=0) if mv.rhythmic else z_goal
-        elif goal == "stored":
-            g = None
-        else:
+        T = at_rate.n_frames
+        if goal not in ("own", "stored"):
             raise UnknownNameError("goal source", goal, ("own", "stored"))
-        generated = self.generate_values(label, frames=at_rate.n_frames, start=(z0, zd0), goal=g)
+        if observe:
+            if goal == "own":
+                raise ConfigError("--observe predicts from the first frames: it takes no goal from the motion (--goal own)")
+            if not 1 <= observe < T:
+                raise ConfigError(f"--observe {observe}: {motion.name!r} has {T} frames; observe between 1 and {T - 1}")
+            generated = self.predict(truth[:observe], label, T)
+        else:
+            z, z0, zd0, z_goal = self.encode_state(truth, mv.dt)
+            g = None
+            if goal == "own":
+                g = z.mean(axis=0) if mv.rhythmic else z_goal
+                what = "its mean over every frame" if mv.rhythmic else "its last frame"
+                notes.append(f"{motion.name}: the goal comes from the motion itself ({what}), not from the model")
+            phase = self.phase_of(truth[0], label) if mv.rhythmic else None
+            generated = self.generate_values(label, frames=T, start=(z0, zd0), goal=g, phase=phase)
         return Reproduction(
             name=motion.name, label=label, truth=truth, generated=generated, channels=self.channels,
-            fps=mv.fps, notes=tuple(notes),
+            fps=mv.fps, notes=tuple(notes), observed=int(observe),
         )  # fmt: skip
+
+    # --- periodic movements: phase, prediction, sampling ---------------------------
+    def _rhythmic(self, label: str | None, what: str) -> tuple[Movement, RhythmicDMP]:
+        mv = self.movement(label)
+        if not isinstance(mv.dmp, RhythmicDMP):
+            raise ConfigError(f"{what} needs a rhythmic movement; {mv.label!r} is a discrete DMP (train with --dmp auto "
+                              "or rhythmic on periodic motions)")  # fmt: skip
+        return mv, mv.dmp
+
+    def limit_cycle(self, label: str | None = None) -> np.ndarray:
+        """A rhythmic movement's limit cycle decoded to the modelled channels, (360, C) at phases ``2 pi j / 360``."""
+        mv, dmp = self._rhythmic(label, "a limit cycle")
+        if mv.cycle is None:
+            pos, _ = dmp.limit_cycle(360)
+            mv.cycle = self.decode(pos)
+        return mv.cycle
+
+    def phase_of(self, values: np.ndarray, label: str | None = None) -> float:
+        """The phase (radians) of a pose (C,) on a rhythmic movement's limit cycle.
+
+        The pose is compared with the decoded cycle on the angle channels, in
+        degrees (comparing in the latent space does much worse: see
+        docs/benchmarks.md, generalisation).
+        """
+        cycle = self.limit_cycle(label)
+        return phase_of_state(cycle, np.asarray(values, dtype=np.float64), weights=angle_weights(self.channels, self.skeleton))
+
+    def latent_metric(self, label: str | None = None) -> np.ndarray:
+        """A factor ``L`` (K, K) of the decoder's pull-back metric of a movement (angles in degrees).
+
+        Stored at training; for older checkpoints computed from the training frames
+        (the identity when there are none).
+        """
+        mv = self.movement(label)
+        if mv.metric is None:
+            K = mv.dmp.weights_.shape[1]
+            if self.training_frames is None:
+                return np.eye(K)
+            z = self.encode(np.asarray(self.training_frames)[::3])
+            mv.metric = pullback_factor(self.decode, z, weights=angle_weights(self.channels, self.skeleton))
+        return mv.metric
+
+    def predict(self, observed: np.ndarray, label: str | None, n_frames: int, *, anchor: bool = True,
+                fit_period: bool = False) -> np.ndarray:  # fmt: skip
+        """Continue a movement from its first K frames: values (n_frames, C), the first K as observed.
+
+        A rhythmic movement: the start phase that best explains the observed
+        frames (least squares in the decoder's pull-back metric, at the
+        movement's period and shared weights; ``fit_period`` also fits the
+        period), then (``anchor``) the anchor's posterior mean given the frames
+        under the prior of the demonstrations' anchors; rolled out from the first
+        observed state. A discrete movement has no phase to fix: its rollout from
+        the first observed state towards its stored goal.
+
+        Parameters
+        ----------
+        observed : array, shape (K, C)
+            The first K frames, the modelled channels at the movement's frame rate.
+        """
+        observed = np.asarray(observed, dtype=np.float64)
+        K = observed.shape[0]
+        if K < 1 or n_frames < K or observed.ndim != 2 or observed.shape[1] != len(self.channels):
+            raise ConfigError(f"predict needs 1 to {n_frames} observed frames of {len(self.channels)} channels, got {observed.shape}")
+        if not np.isfinite(observed).all():
+            raise DataError("the observed frames have missing values")
+        mv = self.movement(label)
+        z = self.encode(observed)
+        y0, yd0 = observed_start(z, mv.dt)
+        if not isinstance(mv.dmp, RhythmicDMP):
+            out = self.generate_values(mv.label, frames=n_frames, start=(y0, yd0))
+        else:
+            dmp = mv.dmp
+            metric = self.latent_metric(mv.label)
+            fit = fit_phase(dmp, z, metric=metric, fit_period=fit_period)
+            W, g = dmp.weights_, dmp.anchor_
+            if anchor and dmp.has_demos:
+                prior = WeightDistribution.of_dmp(dmp, part="anchor")
+                W, g = split_theta(posterior(dmp, prior, z, phase=fit.phase, period=fit.period, metric=metric), g.size)
+            zs = dmp.rollout(n_frames=n_frames, y0=y0, yd0=yd0, goal=g, weights=W, phase=fit.phase, tau=fit.period / dmp.period_)
+            out = self.decode(zs)
+        out[:K] = observed
+        return out
+
+    def sample(
+        self,
+        label: str | None,
+        n: int,
+        rng: np.random.Generator,
+        *,
+        frames: int | None = None,
+        cycles: float | None = None,
+    ) -> Samples:
+        """``n`` new variants of a rhythmic movement, drawn from its distribution within the joint limits.
+
+        Each draw (weights, anchor and period from :attr:`Movement.distribution`)
+        is rolled out on its own limit cycle from phase 0 and decoded; it is
+        kept only if every output frame lies within the skeleton's joint limits
+        widened by how far the movement's own demonstrations leave them
+        (:func:`mocapdmp.dmp.distribution.sample_within`). Length: ``frames``,
+        ``cycles`` of each draw's period, or the demonstrations' (median) length.
+        """
+        mv, dmp = self._rhythmic(label, "sampling")
+        if mv.distribution is None:
+            raise ConfigError(f"movement {mv.label!r} holds no distribution to sample from (the checkpoint was written "
+                              "before they were kept): train it again")  # fmt: skip
+        if frames is not None and cycles is not None:
+            raise ConfigError("give a number of frames or of cycles, not both")
+        low, high = joint_limits(self.channels, self.skeleton)
+        excess = np.zeros(len(self.channels)) if mv.limit_excess is None else mv.limit_excess
+        low, high = low - excess, high + excess
+        K = dmp.anchor_.size
+
+        def render(theta: np.ndarray, period: float) -> np.ndarray:
+            W, g = split_theta(theta, K)
+            speed = period / dmp.period_
+            pos, vel = dmp.limit_cycle(360, weights=W, anchor=g, tau=speed)
+            n_out = frames if cycles is None else None
+            z = dmp.rollout(n_frames=n_out, cycles=cycles, tau=speed, y0=pos[0], yd0=vel[0], goal=g, weights=W)
+            return self.decode(z)
+
+        draws = sample_within(mv.distribution, n, rng, render, low, high)
+        values = tuple(render(th, p) for th, p in zip(draws.thetas, draws.periods))
+        return Samples(values=values, periods=draws.periods, rejected=draws.rejected, shrunk=draws.shrunk)

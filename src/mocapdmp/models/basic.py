@@ -8,32 +8,36 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from ..core.channels import STD_FLOOR
-
-from ..dmp import DiscreteDMP, RhythmicDMP
-from .base import DMP, Model, Movement
+from .base import Model, Movement
 from .config import TrainConfig
 from .data import LabelData, TrainingData
+from .periodic import Rhythm, fit_dmp, label_rhythms, make_dmp, movement_extras
 
 if TYPE_CHECKING:
     import torch
 
+__all__ = ["BasicDMPModel", "fit_movement", "fit_movements", "make_dmp"]
 
-def make_dmp(config: TrainConfig) -> DMP:
-    """An unfitted DMP (discrete or rhythmic) with the config's settings."""
-    if config.rhythmic:
-        return RhythmicDMP(
-            n_bases=config.n_bases, alpha=config.alpha, period=config.period, width=config.width,
-            fit=config.fit, regularization=config.regularization,
-        )  # fmt: skip
-    return DiscreteDMP(
-        n_bases=config.n_bases, alpha=config.alpha, width=config.width, fit=config.fit,
-        scaled=config.scaled, regularization=config.regularization,
+
+def fit_movement(model: Model, lab: LabelData, rhythm: Rhythm | None) -> Movement:
+    """A movement's DMP fitted in the model's space, with what a rhythmic movement keeps beside it.
+
+    ``rhythm`` (:func:`mocapdmp.models.periodic.label_rhythms`): the demonstrations'
+    periods and phases for a rhythmic DMP, None for a discrete one.
+    """
+    dmp = fit_dmp(model.config, lab, model.encode, rhythm)
+    extras = movement_extras(lab, dmp, model.channels, model.skeleton, model.encode, model.decode)
+    return Movement(
+        label=lab.label, dmp=dmp, fill=lab.fill, names=lab.names, distribution=extras.distribution,
+        limit_excess=extras.limit_excess, metric=extras.metric,
     )  # fmt: skip
 
 
-def fit_movement(config: TrainConfig, lab: LabelData, z: np.ndarray) -> Movement:
-    """Fit a movement's DMP to its demonstrations in the model's space, ``z`` (D, T, K)."""
-    return Movement(label=lab.label, dmp=make_dmp(config).fit_demos(z, lab.dt), fill=lab.fill, names=lab.names)
+def fit_movements(model: Model, data: TrainingData) -> None:
+    """Fit every movement of ``data`` into ``model`` (``--dmp auto`` decides each one's DMP type)."""
+    rhythms = label_rhythms(data, model.config)
+    for lab in data.labels:
+        model.movements[lab.label] = fit_movement(model, lab, rhythms[lab.label])
 
 
 @dataclass
@@ -63,8 +67,8 @@ class BasicDMPModel(Model):
     def train(
         cls, data: TrainingData, config: TrainConfig, progress: Any = None, resume: Model | None = None
     ) -> BasicDMPModel:
-        movements = {lab.label: fit_movement(config, lab, lab.demos) for lab in data.labels}
-        return cls(
-            config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels,
-            fps=data.fps, movements=movements,
+        model = cls(
+            config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels, fps=data.fps
         )  # fmt: skip
+        fit_movements(model, data)
+        return model

@@ -22,6 +22,10 @@ from ..core.options import coerce, field_types
 SECTIONS = ("model", "data", "dmp", "network", "training", "noise", "runtime")
 """The sections of a configuration file, in the order ``info --config`` shows them."""
 
+DMP_TYPES = ("auto", "discrete", "rhythmic")
+DEFAULT_BASES = {"discrete": 40, "rhythmic": 20}
+"""Basis functions when ``--basis`` is not given: per movement (discrete), per cycle (rhythmic)."""
+
 
 def setting(
     default: Any,
@@ -55,6 +59,24 @@ class Setting:
 
 
 @dataclass(frozen=True)
+class Alias:
+    """An older name of a setting's value: ``dmp.rhythmic = true`` is ``dmp.type = "rhythmic"``."""
+
+    dotted: str
+    cli: str
+    help: str
+    target: str
+    values: tuple[tuple[bool, str], ...]
+
+
+ALIASES = (
+    Alias("dmp.rhythmic", "--rhythmic", "Same as --dmp rhythmic (--no-rhythmic: --dmp discrete).", "dmp.type",
+          ((True, "rhythmic"), (False, "discrete"))),
+)  # fmt: skip
+"""Settings kept for older configuration files, command lines and checkpoints."""
+
+
+@dataclass(frozen=True)
 class TrainConfig:
     """How to train a model. Each model kind reads the fields it uses; see each field's help."""
 
@@ -71,10 +93,14 @@ class TrainConfig:
                         "(height, body-frame speeds and yaw rate modelled, integrated on output).",
                         section="data", choices=("in-place", "learned"))  # fmt: skip
     # DMP
-    n_bases: int = setting(40, "Basis functions per DMP.", section="dmp", key="basis", cli="--basis", metavar="N", min=1)
+    dmp_type: str = setting("auto", "DMP of each movement: rhythmic (a limit cycle: walks on for any number of cycles, "
+                            "started at the phase of the state it starts from), discrete, or auto: rhythmic for a "
+                            "movement whose every demonstration repeats, discrete otherwise. --rhythmic is "
+                            "--dmp rhythmic.", section="dmp", key="type", cli="--dmp", choices=DMP_TYPES)  # fmt: skip
+    n_bases: int | None = setting(None, "Basis functions per DMP (default: 40 for a discrete DMP, 20 per cycle for a "
+                                  "rhythmic one).", section="dmp", key="basis", cli="--basis", metavar="N", min=1)  # fmt: skip
     fit: str = setting("rollout", "DMP fit.", section="dmp", choices=("rollout", "ridge", "lwr"))
     width: str = setting("spacing", "Basis width rule.", section="dmp", choices=("spacing", "research"))
-    rhythmic: bool = setting(False, "Periodic DMPs (walk on for any number of cycles).", section="dmp")
     period: float | None = setting(None, "Period in seconds (rhythmic; default: estimated).", section="dmp",
                                    metavar="SECONDS")  # fmt: skip
     alpha: float = setting(10.0, "Gain alpha of the transformation system (beta = alpha / 4).", section="dmp", metavar="A")
@@ -122,7 +148,9 @@ class TrainConfig:
     device: str = setting("cpu", "Where to train.", section="runtime", choices=("cpu", "cuda", "auto"))
 
     def __post_init__(self) -> None:
-        if self.n_bases < 1:
+        if self.dmp_type not in DMP_TYPES:
+            raise UnknownNameError("DMP type (--dmp)", self.dmp_type, DMP_TYPES)
+        if self.n_bases is not None and self.n_bases < 1:
             raise ConfigError(f"--basis must be at least 1, got {self.n_bases}")
         if self.resample is not None and self.resample < 4:
             raise ConfigError(f"--resample must be at least 4 frames, got {self.resample}")
@@ -163,11 +191,19 @@ class TrainConfig:
     def by_dotted(cls) -> dict[str, Setting]:
         return {s.dotted: s for s in cls.settings()}
 
+    def bases(self, rhythmic: bool) -> int:
+        """Basis functions of a discrete or a rhythmic DMP: ``--basis``, or the default for that type."""
+        return self.n_bases if self.n_bases is not None else DEFAULT_BASES["rhythmic" if rhythmic else "discrete"]
+
     def with_values(self, values: Mapping[str, Any], *, what: str = "--set") -> TrainConfig:
         """This configuration with settings changed by dotted name (``{"dmp.basis": "20"}``; text or values)."""
         table = self.by_dotted()
+        aliases = {a.dotted: a for a in ALIASES}
         changes: dict[str, Any] = {}
         for dotted, value in values.items():
+            if dotted in aliases:
+                alias = aliases[dotted]
+                dotted, value = alias.target, dict(alias.values)[coerce(value, bool, what=f"{what} {dotted}")]
             if dotted not in table:
                 raise UnknownNameError(f"setting ({what})", dotted, table)
             s = table[dotted]
@@ -207,6 +243,9 @@ class TrainConfig:
     def from_json(cls, data: dict[str, Any]) -> TrainConfig:
         known = {f.name for f in dataclasses.fields(cls)}
         kwargs = {k: v for k, v in data.items() if k in known}
+        if "rhythmic" in data and "dmp_type" not in data:
+            # checkpoints from before dmp.type: rhythmic = true or false, nothing automatic
+            kwargs["dmp_type"] = "rhythmic" if data["rhythmic"] else "discrete"
         if "channels" in kwargs:
             kwargs["channels"] = tuple(kwargs["channels"])
         if "layers" in kwargs and kwargs["layers"] is not None:

@@ -36,6 +36,9 @@ class LabelData:
         The motions the demonstrations came from.
     fill : ndarray, shape (F,)
         Mean of each non-modelled channel over all frames of all demonstrations.
+    sequences : tuple of ndarray, shape (T_d, C) each
+        The same demonstrations at their own length and the data's frame rate, not
+        resampled (a periodic movement keeps its cadence). Empty: use ``demos``.
     """
 
     label: str
@@ -43,6 +46,7 @@ class LabelData:
     dt: float
     names: tuple[str, ...]
     fill: np.ndarray
+    sequences: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -153,7 +157,8 @@ def prepare(motions: Sequence[Motion], config: TrainConfig) -> TrainingData:
         lengths = [m.n_frames for m in group]
         n = config.resample or int(round(float(np.median(lengths))))
         duration = float(np.median([m.duration for m in group]))
-        demos = np.stack([resample_values(model_values(m, channels), n) for m in group])
+        sequences = tuple(model_values(m, channels) for m in group)
+        demos = np.stack([resample_values(v, n) for v in sequences])
         if fill_channels:
             fill = np.concatenate([m.select(fill_channels).values for m in group]).mean(axis=0)
         else:
@@ -162,7 +167,9 @@ def prepare(motions: Sequence[Motion], config: TrainConfig) -> TrainingData:
             notes.append(f"{label}: {len(group)} demonstrations resampled to {n} frames")
         # at the default length the demonstrations keep the source frame rate
         dt = 1.0 / fps if config.resample is None else duration / (n - 1)
-        labels.append(LabelData(label=label, demos=demos, dt=dt, names=tuple(m.name for m in group), fill=fill))
+        labels.append(
+            LabelData(label=label, demos=demos, dt=dt, names=tuple(m.name for m in group), fill=fill, sequences=sequences)
+        )
     return TrainingData(
         skeleton=first.skeleton, channels=channels, fill_channels=fill_channels, fps=fps,
         labels=tuple(labels), notes=tuple(notes),

@@ -37,10 +37,11 @@ from ..core.progress import Progress, TrainStep, no_progress
 from ..dmp import RhythmicDMP
 from ..nn import Autoencoder, LatentDMP, corrupt, group_matrix
 from ..nn.noise import check_noise
-from .base import Model, Movement
-from .basic import make_dmp
+from .base import Model
+from .basic import fit_movement
 from .config import TrainConfig
 from .data import TrainingData
+from .periodic import label_rhythms, make_dmp
 
 OPTIMIZERS = ("adam", "adadelta")
 LR_SCHEDULES = ("cosine", "constant")
@@ -278,11 +279,14 @@ class Trainer:
         self.groups = None
         if config.noise == "limbs":
             self.groups = group_matrix(data.channels, limb_groups(data.channels, data.skeleton.bone_names)).to(self.device)
-        # one (numpy) DMP per movement fixes the basis; the layer uses exactly that basis
+        # each movement's final DMP: phase-aligned rhythmic for a periodic one (--dmp auto), fitted in finish()
+        self.rhythms = label_rhythms(data, config)
+        # one (numpy) DMP per movement fixes the layer's basis: discrete on the resampled demonstrations,
+        # rhythmic (every demonstration at phase 0) only when --dmp rhythmic asks for it
         self.dmps = {}
         self.layers: dict[str, LatentDMP] = {}
         for lab in data.labels:
-            dmp = make_dmp(config)
+            dmp = make_dmp(config, rhythmic=config.dmp_type == "rhythmic")
             if isinstance(dmp, RhythmicDMP):
                 basis = dmp.setup(lab.demos.shape[1], lab.dt, lab.demos)  # period from the joint channels
             else:
@@ -394,7 +398,12 @@ class Trainer:
         return self.finish(step, interrupted)
 
     def finish(self, steps_done: int, interrupted: bool) -> NeuralModel:
-        """Fit the latent DMPs of the trained network and build the model."""
+        """Fit the latent DMPs of the trained network and build the model.
+
+        Each movement's DMP is fitted to the clean encodings of its demonstrations
+        (a periodic movement's: phase-aligned rhythmic, at their own lengths); a
+        discrete movement trained with learned layer weights keeps those.
+        """
         self.net.eval()
         model = self.cls(
             config=self.config, skeleton=self.data.skeleton, channels=self.data.channels,
@@ -403,14 +412,14 @@ class Trainer:
             history={k: np.asarray(v, dtype=np.float64) for k, v in self.history.items()},
         )  # fmt: skip
         for lab in self.data.labels:
-            z = model.encode(lab.demos)  # clean inputs
-            dmp = self.dmps[lab.label]
-            dmp.fit_demos(z, lab.dt)
+            mv = fit_movement(model, lab, self.rhythms[lab.label])
             layer = self.layers.get(lab.label)
             if layer is not None and hasattr(layer, "w"):
-                dmp.weights_ = layer.w.detach().double().cpu().numpy()
-                model.layer_params[f"{lab.label}.w"] = dmp.weights_
-            model.movements[lab.label] = Movement(label=lab.label, dmp=dmp, fill=lab.fill, names=lab.names)
+                learned = layer.w.detach().double().cpu().numpy()
+                model.layer_params[f"{lab.label}.w"] = learned
+                if not mv.rhythmic and learned.shape == mv.dmp.weights_.shape:
+                    mv.dmp.weights_ = learned
+            model.movements[lab.label] = mv
         model.optimizer_state = optimizer_arrays(self.opt)
         return model
 

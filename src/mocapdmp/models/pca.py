@@ -12,7 +12,7 @@ from ..core.channels import STD_FLOOR
 from ..core.checkpoint import Checkpoint
 from ..core.errors import ConfigError
 from .base import Model
-from .basic import fit_movement
+from .basic import fit_movements
 from .config import TrainConfig
 from .data import TrainingData
 
@@ -81,6 +81,5 @@ class PCADMPModel(Model):
             config=config, skeleton=data.skeleton, channels=data.channels, fill_channels=data.fill_channels,
             fps=data.fps, mean_=mean, std_=std, components_=vt[: config.latent],
         )  # fmt: skip
-        for lab in data.labels:
-            model.movements[lab.label] = fit_movement(config, lab, model.encode(lab.demos))
+        fit_movements(model, data)
         return model

@@ -138,7 +138,7 @@ def run_demo(
     from ..io import read_dataset
 
     data = read_dataset(dataset)
-    config = TrainConfig(rhythmic=True, n_bases=20, noise="limbs", noise_level=0.5, steps=steps)
+    config = TrainConfig(dmp_type="rhythmic", n_bases=20, noise="limbs", noise_level=0.5, steps=steps)
     model_path = keep(root / "model.h5")
     result = train_to_file(data, config, model_path, force=True)
     model = result.model
