@@ -12,7 +12,7 @@ from .helpers import run
 def test_train_evaluate_generate_from_amc(cmu35, tmp_path):
     amc, asf = cmu35 / "35_01.amc", cmu35 / "35.asf"
     model = tmp_path / "walk.h5"
-    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--out", model)
+    r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--dmp", "discrete", "--out", model)
     assert r.exit_code == 0, r.stderr
     assert "50 channels" in r.stdout
     r = run("evaluate", model, amc, "--asf", asf, "--fps", 120, "--json")
