@@ -73,18 +73,25 @@ def evaluate_cmd(
     inputs: InputsArg,
     motion: Annotated[Optional[list[str]], typer.Option("--motion", help="Evaluate only these motions.")] = None,
     label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
-    goal: Annotated[str, typer.Option("--goal", help="Goal of each rollout: own (the motion's) or stored.")] = "own",
+    goal: Annotated[
+        str, typer.Option("--goal", help="Goal of each rollout: stored (the model's) or own (from the motion's last frame; "
+                          "a rhythmic movement's mean over the motion).")
+    ] = "stored",
+    observe: Annotated[
+        int, typer.Option("--observe", min=0, metavar="K", help="Give the model the first K frames (motion prediction); "
+                          "score frames K to the end.")
+    ] = 0,
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
-    """Free-rollout RMSE (degrees) per channel of a model on motions."""
+    """Rollout RMSE (degrees) per channel of a model on motions, from each one's first state or first K frames."""
     from ..services import evaluate, load_model, load_motions
 
     model = load_model(model_path)
     motions = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motion))
-    result = evaluate(model, motions, goal=goal)
+    result = evaluate(model, motions, goal=goal, observe=observe)
     if json_out:
         print_json(result.to_json())
         return
@@ -102,7 +109,8 @@ def evaluate_cmd(
             for c, v in s.rmse_deg.items():
                 t.add_row(c, f"{v:.3f}")
             out.print(t)
-    out.print(f"mean RMSE over motions: {result.mean_rmse_deg:.3f} degrees")
+    scored = f" (frames {observe} on, given the first {observe})" if observe else ""
+    out.print(f"mean RMSE over motions{scored}: {result.mean_rmse_deg:.3f} degrees")
 
 
 def parse_goal(items: list[str] | None) -> dict[str, float]:
@@ -134,6 +142,12 @@ def generate_cmd(
     goal_from: Annotated[Optional[str], typer.Option("--goal-from", help="Goal pose: the last frame of this motion.")] = None,
     goal: Annotated[Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat).")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the generated motion.")] = None,
+    sample: Annotated[
+        Optional[int], typer.Option("--sample", min=1, metavar="N", help="N new variants of a rhythmic movement, drawn from "
+                                    "its demonstrations' distribution within the joint limits: OUT_000.amc ... (or N "
+                                    "motions in OUT.h5).")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed of --sample (same seed, same variants).")] = 0,
     asf: Annotated[
         Optional[Path], typer.Option("--asf", help="Skeleton of an AMC file given to --start-from or --goal-from.", metavar="FILE.asf")
     ] = None,
@@ -142,11 +156,27 @@ def generate_cmd(
     ] = None,
     force: ForceOption = False,
 ) -> None:
-    """Generate a complete motion from a model: retimed, from another start, towards a goal pose."""
+    """Generate a complete motion from a model: retimed, from another start, towards a goal pose; or new variants."""
     from ..services import generate_to_file, load_model
 
     if tau is not None and tau <= 0:
         raise typer.BadParameter(f"--tau must be positive, got {tau}")
+    if sample is not None:
+        given = [o for o, v in (("--tau", tau), ("--start-from", start_from), ("--goal-from", goal_from), ("--goal", goal)) if v]
+        if given:
+            raise typer.BadParameter(f"--sample draws whole variants: it takes no {given[0]}")
+        from ..services.sampling import sample_to_files
+
+        model = load_model(model_path)
+        drawn = sample_to_files(model, out_path, sample, seed=seed, label=movement, frames=frames, cycles=cycles, name=name,
+                                force=force)  # fmt: skip
+        first = drawn.motions[0]
+        out.print(f"sampled {len(drawn.motions)} variants of {first.label} (seed {seed}): periods "
+                  f"{drawn.periods.min():.3f}-{drawn.periods.max():.3f} s; {drawn.rejected} draws rejected outside the "
+                  f"joint limits, {drawn.shrunk} pulled towards the mean")  # fmt: skip
+        for p in drawn.paths:
+            out.print(f"wrote {p}")
+        return
     model = load_model(model_path)
     result = generate_to_file(
         model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, start_from=start_from,
@@ -244,7 +274,12 @@ def reconstruct_cmd(
         Optional[list[str]], typer.Option("--missing", help="Missing bone, channel or group (repeat): rtibia, rtibia.rx, right-leg.")
     ] = None,
     frames: Annotated[Optional[str], typer.Option("--frames", help="Where they are missing: A:B, 0-based, half-open.")] = None,
-    method: Annotated[str, typer.Option("--method", help="One of: {methods}.", metavar="NAME")] = DEFAULT_METHOD,
+    method: Annotated[
+        Optional[str],
+        typer.Option("--method", help="One of: {methods} (default: " + DEFAULT_METHOD + ", or predict when every "
+                     "modelled channel is missing from a frame K on: the model continues the first K frames).",
+                     metavar="NAME"),
+    ] = None,
     option: Annotated[
         Optional[list[str]],
         typer.Option("--option", help="A setting of the method: KEY=VALUE (repeat), e.g. prior=5 for latent.", metavar="KEY=VALUE"),

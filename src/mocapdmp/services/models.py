@@ -120,7 +120,11 @@ def save_model(model: Model, path: str | PathLike[str], *, force: bool = False) 
 
 @dataclass(frozen=True)
 class MotionScore:
-    """Free-rollout error of one motion: angle channels in degrees, others (root height, speeds) in their units."""
+    """Rollout error of one motion: angle channels in degrees, others (root height, speeds) in their units.
+
+    ``observed``: how many first frames the model was given (``--observe``); the
+    errors are over the other frames, ``observed`` to ``frames - 1``.
+    """
 
     name: str
     label: str
@@ -129,6 +133,7 @@ class MotionScore:
     mean_rmse_deg: float
     max_rmse_deg: float
     rmse_other: dict[str, float] = field(default_factory=dict)
+    observed: int = 0
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,7 @@ class Evaluation:
                     "mean_rmse_deg": s.mean_rmse_deg,
                     "max_rmse_deg": s.max_rmse_deg,
                     "frames": s.frames,
+                    "observed": s.observed,
                     **({"rmse_other": s.rmse_other} if s.rmse_other else {}),
                 }
                 for s in self.motions
@@ -168,26 +174,34 @@ def per_channel_rmse(truth: np.ndarray, generated: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean((np.asarray(truth) - np.asarray(generated)) ** 2, axis=0))
 
 
-def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> Evaluation:
-    """Free-rollout RMSE per channel (degrees) for each motion, the mean over channels and the max.
+def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "stored", observe: int = 0) -> Evaluation:
+    """Rollout RMSE per channel (degrees) for each motion, the mean over channels and the max.
 
-    The overall ``mean_rmse_deg`` is the mean of the motions' means.
+    Each motion is rolled out from its first state (:meth:`mocapdmp.models.Model.reproduce`):
+    ``goal="stored"`` uses only what the model knows, ``"own"`` takes the goal from the
+    motion itself (its last frame; a rhythmic movement's mean). With ``observe=K`` the
+    model is given the first K frames (:meth:`mocapdmp.models.Model.predict`) and the
+    error is over frames K to T-1. The overall ``mean_rmse_deg`` is the mean of the
+    motions' means.
     """
     if not motions:
         raise ConfigError("no motions to evaluate")
+    if observe < 0:
+        raise ConfigError(f"--observe must be >= 0, got {observe}")
     scores = []
     notes: list[str] = []
     for m in motions:
-        rep = model.reproduce(m, goal=goal)
+        rep = model.reproduce(m, goal=goal, observe=observe)
         notes.extend(rep.notes)
-        rmse = per_channel_rmse(to_degrees(rep.truth, model), to_degrees(rep.generated, model))
+        k = rep.observed
+        rmse = per_channel_rmse(to_degrees(rep.truth[k:], model), to_degrees(rep.generated[k:], model))
         angles = {c: float(v) for c, v in zip(rep.channels, rmse) if is_rotation(c)}
         others = {c: float(v) for c, v in zip(rep.channels, rmse) if not is_rotation(c)}
         values = np.array(list(angles.values()))
         scores.append(
             MotionScore(
                 name=m.name, label=rep.label, frames=int(rep.truth.shape[0]), rmse_deg=angles,
-                mean_rmse_deg=float(values.mean()), max_rmse_deg=float(values.max()), rmse_other=others,
+                mean_rmse_deg=float(values.mean()), max_rmse_deg=float(values.max()), rmse_other=others, observed=k,
             )  # fmt: skip
         )
     return Evaluation(

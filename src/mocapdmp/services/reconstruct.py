@@ -25,7 +25,23 @@ from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
 from ..models.reconstruction.method import model_view
 from ..models.rootmotion import DERIVED
 
-__all__ = ["DEFAULT_METHOD", "METHODS", "ReconstructResult", "parse_frames", "reconstruct", "reconstruct_to_file"]
+__all__ = [
+    "DEFAULT_METHOD", "METHODS", "PREDICT", "ReconstructResult", "parse_frames", "prediction_start", "reconstruct",
+    "reconstruct_to_file",
+]  # fmt: skip
+
+PREDICT = "predict"
+"""The method name reported when the model continues the first frames (:meth:`mocapdmp.models.Model.predict`)."""
+
+
+def prediction_start(observed: np.ndarray) -> int | None:
+    """K if ``observed`` (T, C) is "every channel seen in frames 0..K-1, none from K on" (motion prediction), else None."""
+    seen = observed.all(axis=1)
+    unseen = ~observed.any(axis=1)
+    k = int(np.argmin(seen)) if not seen.all() else observed.shape[0]
+    if 1 <= k < observed.shape[0] and seen[:k].all() and unseen[k:].all():
+        return k
+    return None
 
 
 def parse_frames(text: str | None, n_frames: int) -> tuple[int, int]:
@@ -110,7 +126,7 @@ def reconstruct(
     *,
     missing: Sequence[str] = (),
     frames: str | tuple[int, int] | None = None,
-    method: str = DEFAULT_METHOD,
+    method: str | None = None,
     options: Mapping[str, Any] | None = None,
 ) -> ReconstructResult:
     """Fill the missing channels (and any NaN gaps) of ``motion`` with ``model``.
@@ -122,11 +138,17 @@ def reconstruct(
     frames
         Where they are missing: ``"A:B"`` or ``(a, b)``, 0-based half-open; default every frame.
     method
-        A name of :data:`METHODS`.
+        A name of :data:`METHODS`. Default: when every modelled channel is missing
+        from some frame K on and seen before it (motion prediction), the model
+        continues the first K frames (:meth:`mocapdmp.models.Model.predict`: the
+        phase and anchor fitted to them; reported as ``predict``); otherwise
+        :data:`DEFAULT_METHOD`.
     options
         The method's options by name (``{"prior": "5"}``; text or values).
     """
-    solver = method_class(method).fit(model, options)
+    auto = method is None and not options
+    name = DEFAULT_METHOD if method is None else method
+    solver = method_class(name).fit(model, options)
     if not motion.skeleton.same_structure(model.skeleton):
         raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
     absent = [c for c in model.channels if c not in motion.channels and c not in DERIVED]
@@ -154,11 +176,17 @@ def reconstruct(
     filled = view.values
     if not view.observed.all():
         label = motion.label if motion.label in model.movements else None
-        result = solver.fill(view.values, view.observed, 1.0 / model.fps, label=label)
-        notes.extend(result.notes)
-        filled = result.values
+        k = prediction_start(view.observed) if auto else None
+        if k is not None:
+            name = PREDICT
+            filled = model.predict(view.values[:k], label, view.values.shape[0])
+            notes.append(f"every modelled channel is missing from frame {k} on: the model continues the first {k} frames")
+        else:
+            result = solver.fill(view.values, view.observed, 1.0 / model.fps, label=label)
+            notes.extend(result.notes)
+            filled = result.values
         if not np.isfinite(filled).all():
-            raise DataError(f"method {method} left values unfilled")
+            raise DataError(f"method {name} left values unfilled")
     out = view.put_back(filled)
     notes.extend(_fill_unmodelled(model, motion, observed, out))
 
@@ -173,7 +201,7 @@ def reconstruct(
         angles = np.array([units[c] == "deg" for c in declared])
         mean = float(np.sqrt(np.mean(err[:, angles] ** 2))) if angles.any() else None
     return ReconstructResult(
-        motion=motion.replace(values=out, source=None, source_sha256=None), method=method, missing=tuple(declared),
+        motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
         frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
     )  # fmt: skip
 
