@@ -496,6 +496,7 @@ class Model(ABC):
         *,
         frames: int | None = None,
         cycles: float | None = None,
+        limits: bool = True,
     ) -> Samples:
         """``n`` new variants of a rhythmic movement, drawn from its distribution within the joint limits.
 
@@ -505,6 +506,7 @@ class Model(ABC):
         widened by how far the movement's own demonstrations leave them
         (:func:`mocapdmp.dmp.distribution.sample_within`). Length: ``frames``,
         ``cycles`` of each draw's period, or the demonstrations' (median) length.
+        ``limits=False`` keeps every draw (plain Gaussian samples, for comparison).
         """
         mv, dmp = self._rhythmic(label, "sampling")
         if mv.distribution is None:
@@ -514,7 +516,7 @@ class Model(ABC):
             raise ConfigError("give a number of frames or of cycles, not both")
         low, high = joint_limits(self.channels, self.skeleton)
         excess = np.zeros(len(self.channels)) if mv.limit_excess is None else mv.limit_excess
-        low, high = low - excess, high + excess
+        low, high = (low - excess, high + excess) if limits else (np.full_like(low, -np.inf), np.full_like(high, np.inf))
         K = dmp.anchor_.size
 
         def render(theta: np.ndarray, period: float) -> np.ndarray:
