@@ -97,29 +97,105 @@ def test_seed_repeats(walk_short):
     np.testing.assert_array_equal(a.generate().values, b.generate().values)
 
 
-def test_ctrl_c_saves_a_loadable_checkpoint_and_resume_continues(walk_short, tmp_path):
+@pytest.mark.parametrize("optimizer", ["lbfgs", "adam"])
+def test_ctrl_c_saves_a_loadable_checkpoint_and_resume_continues(walk_short, tmp_path, optimizer):
     def stop_at_25(event):
-        if event.step == 25:
+        if event.step == 25:  # after step 25 completed
             raise KeyboardInterrupt
 
-    cfg = TrainConfig(**TINY)
+    cfg = TrainConfig(optimizer=optimizer, **TINY)
     out = tmp_path / "m.h5"
     result = train_to_file([walk_short], cfg, out, progress=stop_at_25)
     assert result.interrupted
     model = load_model(out)
-    assert model.steps_done == 24 and len(model.history["total"]) == 24
+    assert model.steps_done == 25 and len(model.history["total"]) == 25
     assert np.isfinite(model.generate().values).all()
     more = train([walk_short], cfg.replace(steps=30), resume=model)
-    assert more.steps_done == 54 and len(more.history["total"]) == 54
-    np.testing.assert_array_equal(more.history["total"][:24], model.history["total"])
+    assert more.steps_done == 55 and len(more.history["total"]) == 55
+    np.testing.assert_array_equal(more.history["total"][:25], model.history["total"])
+    if optimizer == "lbfgs":
+        # the checkpoint holds the iterate whose loss was recorded, not a rejected trial point:
+        # the resumed run's first evaluation finds that loss again, and L-BFGS never goes up
+        np.testing.assert_allclose(more.history["total"][25], model.history["total"][-1], rtol=1e-5)
+        assert np.all(np.diff(more.history["total"][25:]) <= 0)
+
+
+def test_ctrl_c_inside_a_step_leaves_that_step_undone(walk_short, monkeypatch):
+    from mocapdmp.models.neural import Trainer
+
+    calls = {"n": 0}
+    real = Trainer.losses
+
+    def losses(self):  # Ctrl-C arrives in the middle of the 11th evaluation
+        calls["n"] += 1
+        if calls["n"] == 11:
+            raise KeyboardInterrupt
+        return real(self)
+
+    monkeypatch.setattr(Trainer, "losses", losses)
+    for optimizer in ("lbfgs", "adam"):
+        calls["n"] = 0
+        model = train([walk_short], TrainConfig(optimizer=optimizer, **TINY))
+        assert model.interrupted and model.steps_done == 10 and len(model.history["total"]) == 10
 
 
 def test_resume_matches_an_uninterrupted_run(walk_short):
-    cfg = TrainConfig(lr_schedule="constant", **TINY)
+    cfg = TrainConfig(optimizer="adam", lr_schedule="constant", **TINY)
     full = train([walk_short], cfg.replace(steps=40))
     half = train([walk_short], cfg.replace(steps=20))
     rest = train([walk_short], cfg.replace(steps=20), resume=half)
     np.testing.assert_allclose(rest.history["total"], full.history["total"], rtol=1e-5)
+
+
+def test_resume_reads_the_adam_state_torch_optim_wrote(walk_short):
+    # checkpoints written before the flat optimiser hold torch.optim.Adam's per-parameter state
+    import torch
+
+    from mocapdmp.core import no_progress
+    from mocapdmp.models import prepare
+    from mocapdmp.models.neural import AEDMPModel, Trainer
+
+    cfg = TrainConfig(optimizer="adam", lr_schedule="constant", **TINY)
+    half = train([walk_short], cfg.replace(steps=20))
+    tr = Trainer(AEDMPModel, prepare([walk_short], cfg), cfg, no_progress, half)
+    assert tr.opt.step_count == 20
+    params = tr.params.params
+    ref = torch.optim.Adam([torch.nn.Parameter(p.detach().clone()) for p in params], lr=cfg.lr)
+    for i, p in enumerate(ref.param_groups[0]["params"]):
+        ref.state[p] = {k: torch.as_tensor(half.optimizer_state[f"{i}.{k}"]).clone() for k in ("step", "exp_avg", "exp_avg_sq")}
+    tr.evaluate()
+    for p, r in zip(params, ref.param_groups[0]["params"]):
+        r.grad = p.grad.clone()
+    tr.opt.step()
+    ref.step()
+    for p, r in zip(params, ref.param_groups[0]["params"]):
+        np.testing.assert_allclose(p.detach().numpy(), r.detach().numpy(), rtol=1e-6, atol=1e-7)
+
+
+def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_with_noise(walk_short):
+    from mocapdmp.models import prepare
+    from mocapdmp.models.neural import resolve_optimizer
+
+    data = prepare([walk_short], TrainConfig())
+    assert TrainConfig().optimizer == "auto"
+    assert resolve_optimizer(TrainConfig(), data) == "lbfgs"
+    assert resolve_optimizer(TrainConfig(noise="masking"), data) == "adam"
+    assert resolve_optimizer(TrainConfig(noise="masking", noise_level=0.0), data) == "lbfgs"
+    assert resolve_optimizer(TrainConfig(optimizer="adadelta"), data) == "adadelta"
+
+
+def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):
+    from mocapdmp.models.neural import plateaued
+
+    # a loss of 0.01 (RMS 0.1 at scale 1) that stops moving: the means of two windows of 5 differ by less than 1e-3
+    assert plateaued([0.04] * 5 + [0.01] * 5, 5, 1e-3, 1.0) is False
+    assert plateaued([0.0100001] * 5 + [0.01] * 5, 5, 1e-3, 1.0) is True
+    assert plateaued([0.01] * 9, 5, 1e-3, 1.0) is False  # too short to tell
+    assert plateaued([0.01] * 10, 5, 0.0, 1.0) is False  # 0 switches it off
+    cfg = TrainConfig(**{**TINY, "steps": 400}, patience=10, plateau=1.0)  # a loose plateau: stops early
+    model = train([walk_short], cfg)
+    assert 20 <= model.steps_done < 400 and len(model.history["total"]) == model.steps_done
+    assert train([walk_short], cfg.replace(plateau=0.0, steps=50)).steps_done == 50
 
 
 def test_newer_checkpoint_refused(walk_short, tmp_path):
@@ -137,7 +213,9 @@ def test_newer_checkpoint_refused(walk_short, tmp_path):
         (dict(activation="relu"), UnknownNameError, "tanh, softsign, sin"),
         (dict(noise="fog"), UnknownNameError, "masking, gaussian, salt-pepper, limbs"),
         (dict(layers=(60, 42, 4)), ConfigError, "must end in the latent size 5"),
-        (dict(optimizer="sgd"), UnknownNameError, "adam, adadelta"),
+        (dict(optimizer="sgd"), UnknownNameError, "auto, lbfgs, adam, adadelta"),
+        (dict(threads=0), ConfigError, "--threads must be at least 1"),
+        (dict(patience=0), ConfigError, "--patience"),
         (dict(device="tpu"), UnknownNameError, "cpu, cuda, auto"),
         (dict(noise="masking", noise_level=1.5), ConfigError, "noise-level"),
     ],

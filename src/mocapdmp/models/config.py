@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from ..core.errors import ConfigError
@@ -29,8 +29,12 @@ class TrainConfig:
     Networks (``ae``, ``aedmp-observer``, ``aedmp``)
     --------
     latent, layers (encoder sizes ending in ``latent``; default 60,42,25,latent),
-    activation (tanh|softsign|sin), tied, steps, lr, lr_schedule (cosine|constant),
-    optimizer (adam|adadelta), batch_size (demonstrations per movement and step;
+    activation (tanh|softsign|sin), tied, steps (an upper bound: training stops
+    earlier on a plateau of the loss, see plateau and patience), lr, lr_schedule
+    (cosine|constant; Adam and Adadelta), optimizer (auto|lbfgs|adam|adadelta;
+    auto is L-BFGS when every step sees the same loss, Adam with input noise or
+    minibatches), lbfgs_memory, threads (CPU threads; default chosen from the
+    problem size and the free cores), batch_size (demonstrations per movement and step;
     default all), seed, device (cpu|cuda|auto), loss_space (degrees: channels
     weighted by their variance, as evaluation measures them; or normalised),
     ae_weight (weight of the plain reconstruction beside the DMP's in ``aedmp``),
@@ -59,10 +63,16 @@ class TrainConfig:
     layers: tuple[int, ...] | None = None
     activation: str = "tanh"
     tied: bool = False
-    steps: int = 3000
+    steps: int = field(
+        default=3000,
+        metadata={"help": "Most training steps (loss-and-gradient evaluations); training stops earlier on a --plateau."},
+    )
     lr: float = 1e-2
     lr_schedule: str = "cosine"
-    optimizer: str = "adam"
+    optimizer: str = field(
+        default="auto",
+        metadata={"help": "auto (L-BFGS on a full batch without noise, else Adam), lbfgs, adam or adadelta."},
+    )
     batch_size: int | None = None
     seed: int = 0
     device: str = "cpu"
@@ -76,6 +86,19 @@ class TrainConfig:
     noise: str | None = None
     noise_level: float = 0.05
     noise_input: str = "indicator"
+    plateau: float = field(
+        default=0.01,
+        metadata={
+            "help": "Stop when the training loss, as an RMS error in degrees, fell by less than this "
+            "over the last --patience steps (0: run all --steps)."
+        },
+    )
+    patience: int = field(default=100, metadata={"help": "Steps the --plateau test looks back over."})
+    lbfgs_memory: int = field(default=50, metadata={"help": "Correction pairs L-BFGS keeps."})
+    threads: int | None = field(
+        default=None,
+        metadata={"help": "CPU threads for training (default: chosen from the problem size and the free cores)."},
+    )
 
     def __post_init__(self) -> None:
         if self.n_bases < 1:

@@ -23,6 +23,7 @@ Every loss can add ``mu`` times the mean absolute latent value
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -41,8 +42,10 @@ from .base import Model, Movement
 from .basic import make_dmp
 from .config import TrainConfig
 from .data import TrainingData
+from .optim import LBFGS, Adam, FlatParams
+from .threads import choose_threads, step_work, thread_limits
 
-OPTIMIZERS = ("adam", "adadelta")
+OPTIMIZERS = ("auto", "lbfgs", "adam", "adadelta")
 LR_SCHEDULES = ("cosine", "constant")
 NOISE_INPUTS = ("indicator", "inverted", "research")
 DEVICES = ("cpu", "cuda", "auto")
@@ -78,6 +81,12 @@ def check_config(config: TrainConfig, n_channels: int) -> None:
     get_activation(config.activation)
     if config.steps < 0:
         raise ConfigError(f"--steps must be >= 0, got {config.steps}")
+    if config.plateau < 0 or config.patience < 1:
+        raise ConfigError(f"--plateau must be >= 0 and --patience >= 1, got {config.plateau} and {config.patience}")
+    if config.lbfgs_memory < 1:
+        raise ConfigError(f"--lbfgs-memory must be at least 1, got {config.lbfgs_memory}")
+    if config.threads is not None and config.threads < 1:
+        raise ConfigError(f"--threads must be at least 1, got {config.threads}")
     if config.lr <= 0:
         raise ConfigError(f"--lr must be positive, got {config.lr}")
     if config.sparsity < 0:
@@ -201,7 +210,39 @@ class NeuralModel(Model):
     def train(
         cls, data: TrainingData, config: TrainConfig, progress: Progress | None = None, resume: Model | None = None
     ) -> NeuralModel:
-        return Trainer(cls, data, config, progress or no_progress, resume).run()
+        with thread_limits(training_threads(data, config)):
+            return Trainer(cls, data, config, progress or no_progress, resume).run()
+
+
+def training_threads(data: TrainingData, config: TrainConfig) -> int:
+    """CPU threads for this training run: ``config.threads``, or chosen from its size and the free cores."""
+    n_in = len(data.channels) * (2 if config.noise is not None and config.noise_input == "indicator" else 1)
+    frames = sum(lab.demos.shape[0] * lab.demos.shape[1] for lab in data.labels)
+    if config.batch_size:
+        frames = sum(min(config.batch_size, lab.demos.shape[0]) * lab.demos.shape[1] for lab in data.labels)
+    return choose_threads(step_work(frames, (n_in, *network_layers(config))), config.threads)
+
+
+def resolve_optimizer(config: TrainConfig, data: TrainingData) -> str:
+    """``auto``: L-BFGS when every step sees the same loss (full batch, no input noise), else Adam."""
+    if config.optimizer != "auto":
+        return config.optimizer
+    noisy = config.noise is not None and config.noise_level > 0
+    batched = bool(config.batch_size) and any(config.batch_size < lab.demos.shape[0] for lab in data.labels)
+    return "adam" if noisy or batched else "lbfgs"
+
+
+def plateaued(losses: list[float], patience: int, tolerance: float, scale: float) -> bool:
+    """Whether the loss, as an RMS error (``sqrt(loss * scale)``), fell by less than ``tolerance``.
+
+    Compares the mean loss of the last ``patience`` steps with that of the
+    ``patience`` before (means, so that a noisy loss does not stop it early).
+    """
+    if tolerance <= 0 or len(losses) < 2 * patience:
+        return False
+    before = sum(losses[-2 * patience : -patience]) / patience
+    last = sum(losses[-patience:]) / patience
+    return math.sqrt(max(before, 0.0) * scale) - math.sqrt(max(last, 0.0) * scale) < tolerance
 
 
 DEFAULT_HIDDEN = (60, 42, 25)
@@ -295,15 +336,23 @@ class Trainer:
                 if hasattr(layer, "w") and f"{label}.w" in resume.layer_params:
                     layer.w.data.copy_(torch.as_tensor(resume.layer_params[f"{label}.w"]))
         params = list(self.net.parameters()) + [p for layer in self.layers.values() for p in layer.parameters()]
-        if config.optimizer == "adam":
-            self.opt: torch.optim.Optimizer = torch.optim.Adam(params, lr=config.lr)
+        self.params = FlatParams(params)
+        self.method = resolve_optimizer(config, data)
+        self.opt: Adam | LBFGS | torch.optim.Optimizer
+        if self.method == "adam":
+            self.opt = Adam(self.params, lr=config.lr)
+        elif self.method == "lbfgs":
+            self.opt = LBFGS(self.params, memory=config.lbfgs_memory)
         else:
-            self.opt = torch.optim.Adadelta(params, lr=config.lr)
-        if resume is not None and resume.optimizer_state:
-            load_optimizer_state(self.opt, resume.optimizer_state, self.device)
+            self.params.flat.grad = self.params.grad
+            self.opt = torch.optim.Adadelta([self.params.flat], lr=config.lr)
+        if resume is not None and resume.optimizer_state and self.method != "lbfgs":
+            load_optimizer_state(self.opt, self.params, resume.optimizer_state)
         if config.lr_schedule not in LR_SCHEDULES:
             raise UnknownNameError("learning-rate schedule", config.lr_schedule, LR_SCHEDULES)
         self.history: dict[str, list[float]] = {k: list(v) for k, v in (resume.history if resume else {}).items()}
+        # the loss as an RMS error in degrees (the default loss space weights channels by their variance)
+        self.loss_scale = float(np.mean(self.std**2))
 
     def mse(self, a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
         return ((a - b).square() * self.channel_weight).mean()
@@ -350,39 +399,57 @@ class Trainer:
         terms["total"] = sum(v for k, v in terms.items())  # type: ignore[assignment]
         return terms
 
+    def evaluate(self) -> dict[str, torch.Tensor]:
+        """The loss terms at the current parameters, with the gradient of their total in ``params.grad``."""
+        self.params.zero_grad()
+        terms = self.losses()
+        terms["total"].backward()
+        return terms
+
     def run(self) -> NeuralModel:
         cfg = self.config
         start = self.resume.steps_done if self.resume else 0
         total = start + cfg.steps
         t0 = time.perf_counter()
         interrupted = False
-        step = start
+        done = start  # steps whose update and history entry are complete
+        accepted: dict[str, float] = {}
         try:
             for step in range(start + 1, total + 1):
-                if cfg.lr_schedule == "cosine":
+                if cfg.lr_schedule == "cosine" and self.method != "lbfgs":
                     # decay to 1% of --lr over this run's steps
                     frac = (step - start - 1) / max(cfg.steps - 1, 1)
-                    for group in self.opt.param_groups:
-                        group["lr"] = cfg.lr * (0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * frac)))
-                self.opt.zero_grad(set_to_none=True)
-                terms = self.losses()
-                loss = terms["total"]
-                if not torch.isfinite(loss):
-                    raise DataError(f"training diverged at step {step} (loss {loss.item()}); try a smaller --lr")
-                loss.backward()
-                self.opt.step()
+                    lr = cfg.lr * (0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * frac)))
+                    if isinstance(self.opt, Adam):
+                        self.opt.lr = lr
+                    else:
+                        for group in self.opt.param_groups:
+                            group["lr"] = lr
+                terms = self.evaluate()
                 values = {k: float(v.detach()) for k, v in terms.items()}
+                if isinstance(self.opt, LBFGS):
+                    if self.opt.observe(values["total"], self.params.grad) or not accepted:
+                        accepted = values  # the iterate's losses (a rejected trial point keeps them)
+                    values = accepted
+                else:
+                    if not math.isfinite(values["total"]):
+                        raise DataError(f"training diverged at step {step} (loss {values['total']}); try a smaller --lr")
+                    self.opt.step()
                 for k, v in values.items():
                     self.history.setdefault(k, []).append(v)
+                done = step
                 self.progress(TrainStep(step=step, total=total, losses=values, seconds=time.perf_counter() - t0))
+                run_losses = self.history["total"][start:]
+                if plateaued(run_losses, cfg.patience, cfg.plateau, self.loss_scale):
+                    break
+                if isinstance(self.opt, LBFGS) and self.opt.converged:
+                    break
         except KeyboardInterrupt:
             interrupted = True
-            step -= 1  # the step under way when Ctrl-C came did not finish
-            n = min(len(v) for v in self.history.values()) if self.history else 0
-            n = min(n, step)
-            self.history = {k: v[:n] for k, v in self.history.items()}
-            step = n
-        return self.finish(step, interrupted)
+        if isinstance(self.opt, LBFGS):
+            self.opt.restore()  # the last evaluated point may be a rejected trial
+        self.history = {k: v[:done] for k, v in self.history.items()}
+        return self.finish(done, interrupted)
 
     def finish(self, steps_done: int, interrupted: bool) -> NeuralModel:
         """Fit the latent DMPs of the trained network and build the model."""
@@ -402,31 +469,34 @@ class Trainer:
                 dmp.weights_ = layer.w.detach().double().cpu().numpy()
                 model.layer_params[f"{lab.label}.w"] = dmp.weights_
             model.movements[lab.label] = Movement(label=lab.label, dmp=dmp, fill=lab.fill, names=lab.names)
-        model.optimizer_state = optimizer_arrays(self.opt)
+        model.optimizer_state = optimizer_arrays(self.opt, self.params)
         return model
 
 
-def optimizer_arrays(opt: torch.optim.Optimizer) -> dict[str, np.ndarray]:
-    """An optimizer's state as named arrays (for an exact ``--resume``)."""
-    out: dict[str, np.ndarray] = {}
-    state = opt.state_dict()
-    for idx, st in state["state"].items():
-        for key, value in st.items():
-            arr = value.detach().cpu().numpy() if torch.is_tensor(value) else np.asarray(value)
-            out[f"{idx}.{key}"] = arr
-    return out
+def optimizer_arrays(opt: Adam | LBFGS | torch.optim.Optimizer, params: FlatParams) -> dict[str, np.ndarray]:
+    """An optimizer's state as arrays named ``{parameter index}.{key}`` (for an exact ``--resume``).
+
+    The layout is torch.optim's per parameter tensor, whichever optimizer
+    wrote it; L-BFGS stores nothing (a resumed run rebuilds its memory).
+    """
+    if isinstance(opt, Adam):
+        return opt.state_arrays()
+    if isinstance(opt, LBFGS):
+        return {}
+    state = opt.state[params.flat]
+    return params.per_param({k: v if torch.is_tensor(v) else torch.as_tensor(v) for k, v in state.items()})
 
 
-def load_optimizer_state(opt: torch.optim.Optimizer, arrays: dict[str, np.ndarray], device: torch.device) -> None:
-    state = opt.state_dict()
-    restored: dict[int, dict[str, torch.Tensor]] = {}
-    for name, arr in arrays.items():
-        idx, _, key = name.partition(".")
-        t = torch.as_tensor(np.asarray(arr))
-        restored.setdefault(int(idx), {})[key] = t if key == "step" else t.to(device)
-    state["state"] = restored
+def load_optimizer_state(opt: Adam | torch.optim.Optimizer, params: FlatParams, arrays: dict[str, np.ndarray]) -> None:
     try:
-        opt.load_state_dict(state)
+        if isinstance(opt, Adam):
+            opt.load_state_arrays(arrays)
+            return
+        keys = sorted({name.partition(".")[2] for name in arrays})
+        state = params.from_per_param(arrays, keys)
+        if "step" in state:
+            state["step"] = state["step"].to(torch.float32).cpu()
+        opt.state[params.flat] = state
     except (ValueError, KeyError, RuntimeError) as exc:
         raise DataError(f"--resume: the stored optimizer state does not fit ({exc})") from None
 
