@@ -72,7 +72,8 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
                 m = walk.resample(fps=model.movement("walk").fps)
                 v = model_values(m, model.channels)
                 recon = f"{rmse_per_channel(model.reconstruct_values(v), v).mean():.3f}"
-            rows.append([name, score.frames, f"{score.mean_rmse_deg:.3f}", f"{score.max_rmse_deg:.2f}", recon, f"{secs:.1f}"])
+            done = getattr(model, "steps_done", "")
+            rows.append([name, score.frames, f"{score.mean_rmse_deg:.3f}", f"{score.max_rmse_deg:.2f}", recon, done, f"{secs:.1f}"])
             facts[f"{name}|{score.frames}"] = score.mean_rmse_deg
             facts[f"{name}|{score.frames}|s"] = secs
     seeds = []
@@ -82,13 +83,14 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
     text = "\n\n".join(
         [
             "### 1. The research's comparison on 35_01 (latent 5, 40 bases)",
-            f"Networks: the research's 60,42,25,5 with tanh, Adam, {steps} full-batch steps, defaults otherwise. "
+            f"Networks: the research's 60,42,25,5 with tanh, full batch, the default optimiser (L-BFGS on these "
+            f"noiseless losses) for at most {steps} steps, stopping on a plateau; defaults otherwise. "
             "Rollout RMSE: free rollout from the motion's first state towards its last frame, mean (and max) over "
             "the 50 channels of the per-channel RMSE in degrees; reconstruction: the autoencoder alone, frame by frame.",
-            table(["model", "frames", "rollout mean RMSE", "rollout max RMSE", "reconstruction RMSE", "train (s)"], rows),
+            table(["model", "frames", "rollout mean RMSE", "rollout max RMSE", "reconstruction RMSE", "steps", "train (s)"], rows),
             "Default `aedmp` over seeds (358 frames): "
             + ", ".join(f"seed {s}: {e:.3f} degrees in {t:.1f} s" for s, e, t in seeds)
-            + ". Target: at most 0.35 degrees in less than about 10 s (the prototype's 0.41).",
+            + ". Target: at most 0.35 degrees in at most half the time of a plain prototype (`benchmarks/train_speed.py`).",
         ]
     )
     facts["seed_max"] = max(e for _, e, _ in seeds)
@@ -159,7 +161,7 @@ def part4(walk, n_steps: int) -> str:
     from mocapdmp.core import no_progress
     from mocapdmp.nn import dmp as tdmp
 
-    cfg = TrainConfig()
+    cfg = TrainConfig(optimizer="adam")  # one update per evaluation, as the loop below does
     trainer = Trainer(AEDMPModel, prepare([walk], cfg), cfg, no_progress, None)
     layer = trainer.layers["walk"]
     x = trainer.x["walk"]
@@ -176,12 +178,12 @@ def part4(walk, n_steps: int) -> str:
 
     def rate(loss_fn) -> float:
         for _ in range(5):
-            trainer.opt.zero_grad()
+            trainer.params.zero_grad()
             loss_fn().backward()
             trainer.opt.step()
         t = time.perf_counter()
         for _ in range(n_steps):
-            trainer.opt.zero_grad()
+            trainer.params.zero_grad()
             loss_fn().backward()
             trainer.opt.step()
         return n_steps / (time.perf_counter() - t)
@@ -191,7 +193,8 @@ def part4(walk, n_steps: int) -> str:
     return "\n\n".join(
         [
             "### 4. Training throughput",
-            f"Full-batch `aedmp` steps on 35_01 (358 frames, 60,42,25,5), {n_steps} steps each, CPU:",
+            f"Full-batch `aedmp` Adam steps on 35_01 (358 frames, 60,42,25,5), {n_steps} steps each, CPU, "
+            f"{torch.get_num_threads()} torch threads:",
             table(["DMP layer", "steps/s"], [["precomputed closed form + matrix rollout", f"{fast:.0f}"],
                                             ["closed form solved each step + Python loop over frames", f"{slow:.1f}"]]),  # fmt: skip
             f"Speed-up: {fast / slow:.0f}x.",
@@ -219,13 +222,14 @@ def part5(walk, steps: int) -> tuple[str, dict[str, float]]:
         miss = float(np.sqrt(np.mean((filled[:, idx] - v[:, idx]) ** 2)))
         roll = evaluate(model, [walk]).mean_rmse_deg
         facts[name] = miss
-        rows.append([name, f"{clean:.3f}", f"{miss:.2f}", f"{roll:.3f}"])
+        rows.append([name, f"{clean:.3f}", f"{miss:.2f}", f"{roll:.3f}", model.steps_done, f"{secs:.1f}"])
     return "\n\n".join(
         [
             "### 5. Denoising: how the network sees missing inputs",
-            f"`aedmp` on 35_01, {steps} steps. Clean reconstruction (autoencoder alone, degrees), the right knee "
+            f"`aedmp` on 35_01, at most {steps} steps (with noise the default optimiser is Adam, without it L-BFGS). "
+            "Clean reconstruction (autoencoder alone, degrees), the right knee "
             "(rtibia.rx) missing in every frame and filled by the autoencoder, and the free rollout.",
-            table(["training", "clean reconstruction", "missing rtibia RMSE", "rollout mean RMSE"], rows),
+            table(["training", "clean reconstruction", "missing rtibia RMSE", "rollout mean RMSE", "steps", "train (s)"], rows),
         ]
     ), facts
 

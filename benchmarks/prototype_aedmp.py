@@ -52,11 +52,12 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=3000)
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's own choice)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default="cpu")
     args = p.parse_args()
-    print(run(args.steps, args.threads, args.seed))
+    print(run(args.steps, args.threads, args.seed, args.device))
 
 
-def run(steps: int = 3000, threads: int | None = None, seed: int = 0) -> dict[str, float]:
+def run(steps: int = 3000, threads: int | None = None, seed: int = 0, device: str = "cpu") -> dict[str, float]:
     if threads:
         torch.set_num_threads(threads)
     skeleton = read_asf(CMU35 / "35.asf")
@@ -65,24 +66,24 @@ def run(steps: int = 3000, threads: int | None = None, seed: int = 0) -> dict[st
     t0 = time.perf_counter()
     torch.manual_seed(seed)
     mean, std = values.mean(0), values.std(0) + 1e-6
-    x = torch.tensor((values - mean) / std, dtype=torch.float32)
+    x = torch.tensor((values - mean) / std, dtype=torch.float32, device=device)
     T, C = x.shape
     dt = 1.0 / walk.fps
-    phi, P, R = dmp_matrices(T, dt)
+    phi, P, R = (m.to(device) for m in dmp_matrices(T, dt))
     def mlp(sizes: list[int]) -> torch.nn.Sequential:
         layers: list[torch.nn.Module] = []
         for n_in, n_out in zip(sizes[:-1], sizes[1:]):
             layers += [torch.nn.Linear(n_in, n_out), torch.nn.Tanh()]
         return torch.nn.Sequential(*layers[:-1])  # linear code and output
 
-    enc, dec = mlp([C, 60, 42, 25, 5]), mlp([5, 25, 42, 60, C])
+    enc, dec = mlp([C, 60, 42, 25, 5]).to(device), mlp([5, 25, 42, 60, C]).to(device)
 
     def rollout(z: torch.Tensor) -> torch.Tensor:
         zd = torch.gradient(z, spacing=dt, dim=0)[0]
         zdd = torch.gradient(zd, spacing=dt, dim=0)[0]
         g = z[-1]
         f = zdd - 25.0 * (6.25 * (g - z) - zd)  # the target force
-        w = torch.linalg.solve(phi.T @ phi + 1e-6 * torch.eye(phi.shape[1]), phi.T @ f)
+        w = torch.linalg.solve(phi.T @ phi + 1e-6 * torch.eye(phi.shape[1], device=device), phi.T @ f)
         return P[:, :1] * z[0] + P[:, 1:] * zd[0] + R @ (25.0 * 6.25 * g + phi @ w)
 
     opt = torch.optim.Adam([*enc.parameters(), *dec.parameters()], lr=1e-3)
@@ -93,10 +94,10 @@ def run(steps: int = 3000, threads: int | None = None, seed: int = 0) -> dict[st
         loss.backward()
         opt.step()
     with torch.no_grad():
-        out = dec(rollout(enc(x))).numpy() * std + mean
+        out = dec(rollout(enc(x))).cpu().numpy() * std + mean
     seconds = time.perf_counter() - t0
     rmse = np.sqrt(((out - values) ** 2).mean(0)).mean()
-    return {"seconds": seconds, "rmse_deg": float(rmse), "threads": torch.get_num_threads(), "steps": steps}
+    return {"seconds": seconds, "rmse_deg": float(rmse), "threads": [torch.get_num_threads()], "steps": steps}
 
 
 if __name__ == "__main__":

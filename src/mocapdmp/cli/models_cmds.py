@@ -69,7 +69,7 @@ def train_cmd(
     steps: Annotated[Optional[int], typer.Option("--steps", min=0, help="Training steps [default: 3000].")] = None,
     lr: Annotated[float, typer.Option("--lr", help="Learning rate (Adadelta: the research used 0.1).")] = 1e-2,
     lr_schedule: Annotated[str, typer.Option("--lr-schedule", help="cosine (decay to 1%) or constant.")] = "cosine",
-    optimizer: Annotated[str, typer.Option("--optimizer", help="adam or adadelta.")] = "adam",
+    optimizer: Annotated[str, typer.Option("--optimizer", help="auto (L-BFGS without noise, else Adam), lbfgs, adam or adadelta.")] = "auto",
     batch_size: Annotated[Optional[int], typer.Option("--batch-size", min=1, help="Demonstrations per movement and step (default: all).")] = None,
     seed: Annotated[int, typer.Option("--seed", help="Random seed (repeatable runs on one machine).")] = 0,
     device: Annotated[Optional[str], typer.Option("--device", help="cpu, cuda or auto [default: cpu].")] = None,
@@ -86,6 +86,7 @@ def train_cmd(
     ae_weight: Annotated[float, typer.Option("--ae-weight", help="aedmp: weight of the plain reconstruction.")] = 0.1,
     loss_space: Annotated[str, typer.Option("--loss-space", help="degrees or normalised.")] = "degrees",
     resume: Annotated[Optional[Path], typer.Option("--resume", help="Continue training this checkpoint (--steps more).")] = None,
+    threads: Annotated[Optional[int], typer.Option("--threads", min=1, help="CPU threads (default: from the problem size and the free cores).")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     force: ForceOption = False,
@@ -100,7 +101,7 @@ def train_cmd(
     previous = None
     if resume is not None:
         previous = load_model(resume)
-        config = resume_config(previous, steps=steps, device=device)
+        config = resume_config(previous, steps=steps, device=device).replace(threads=threads)
     else:
         config = TrainConfig(
             model=model, n_bases=basis, fit=fit, width=width, rhythmic=rhythmic, period=period, resample=resample,
@@ -108,7 +109,7 @@ def train_cmd(
             tied=tied, steps=3000 if steps is None else steps, lr=lr, lr_schedule=lr_schedule, optimizer=optimizer,
             batch_size=batch_size, seed=seed, device=device or "cpu", sparsity=sparsity, noise=noise,
             noise_level=noise_level, noise_input=noise_input, dmp_layer=dmp_layer, dmp_weights=dmp_weights, dmp_share=dmp_share,
-            force_weight=force_weight, ae_weight=ae_weight, loss_space=loss_space,
+            force_weight=force_weight, ae_weight=ae_weight, loss_space=loss_space, threads=threads,
         )  # fmt: skip
     data = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motions), select_label=label)
     with TrainingBar() as bar:

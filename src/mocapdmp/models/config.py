@@ -87,7 +87,7 @@ class TrainConfig:
     noise_level: float = 0.05
     noise_input: str = "indicator"
     plateau: float = field(
-        default=0.01,
+        default=0.015,
         metadata={
             "help": "Stop when the training loss, as an RMS error in degrees, fell by less than this "
             "over the last --patience steps (0: run all --steps)."
