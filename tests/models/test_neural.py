@@ -196,6 +196,9 @@ def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):
     model = train([walk_short], cfg)
     assert 20 <= model.steps_done < 400 and len(model.history["total"]) == model.steps_done
     assert train([walk_short], cfg.replace(plateau=0.0, steps=50)).steps_done == 50
+    # Adam with a decaying learning rate runs its schedule out; at a constant rate it stops too
+    assert train([walk_short], cfg.replace(optimizer="adam", steps=80)).steps_done == 80
+    assert train([walk_short], cfg.replace(optimizer="adam", lr_schedule="constant", steps=400)).steps_done < 400
 
 
 def test_newer_checkpoint_refused(walk_short, tmp_path):

@@ -29,8 +29,9 @@ class TrainConfig:
     Networks (``ae``, ``aedmp-observer``, ``aedmp``)
     --------
     latent, layers (encoder sizes ending in ``latent``; default 60,42,25,latent),
-    activation (tanh|softsign|sin), tied, steps (an upper bound: training stops
-    earlier on a plateau of the loss, see plateau and patience), lr, lr_schedule
+    activation (tanh|softsign|sin), tied, steps (an upper bound: L-BFGS, and Adam at
+    a constant learning rate, stop earlier on a plateau of the loss, see plateau
+    and patience), lr, lr_schedule
     (cosine|constant; Adam and Adadelta), optimizer (auto|lbfgs|adam|adadelta;
     auto is L-BFGS when every step sees the same loss, Adam with input noise or
     minibatches), lbfgs_memory, threads (CPU threads; default chosen from the
@@ -90,7 +91,7 @@ class TrainConfig:
         default=0.015,
         metadata={
             "help": "Stop when the training loss, as an RMS error in degrees, fell by less than this "
-            "over the last --patience steps (0: run all --steps)."
+            "over the last --patience steps (L-BFGS, or a constant --lr-schedule; 0: run all --steps)."
         },
     )
     patience: int = field(default=100, metadata={"help": "Steps the --plateau test looks back over."})

@@ -439,8 +439,10 @@ class Trainer:
                     self.history.setdefault(k, []).append(v)
                 done = step
                 self.progress(TrainStep(step=step, total=total, losses=values, seconds=time.perf_counter() - t0))
-                run_losses = self.history["total"][start:]
-                if plateaued(run_losses, cfg.patience, cfg.plateau, self.loss_scale):
+                # a decaying learning rate still has to run its course: stop early only without one
+                if (self.method == "lbfgs" or cfg.lr_schedule == "constant") and plateaued(
+                    self.history["total"][start:], cfg.patience, cfg.plateau, self.loss_scale
+                ):
                     break
                 if isinstance(self.opt, LBFGS) and self.opt.converged:
                     break
