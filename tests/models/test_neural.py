@@ -172,7 +172,7 @@ def test_resume_reads_the_adam_state_torch_optim_wrote(walk_short):
         np.testing.assert_allclose(p.detach().numpy(), r.detach().numpy(), rtol=1e-6, atol=1e-7)
 
 
-def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_with_noise(walk_short):
+def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_otherwise(walk_short):
     from mocapdmp.models import prepare
     from mocapdmp.models.neural import resolve_optimizer
 
@@ -182,6 +182,8 @@ def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_with_noise(walk_sho
     assert resolve_optimizer(TrainConfig(noise="masking"), data) == "adam"
     assert resolve_optimizer(TrainConfig(noise="masking", noise_level=0.0), data) == "lbfgs"
     assert resolve_optimizer(TrainConfig(optimizer="adadelta"), data) == "adadelta"
+    assert resolve_optimizer(TrainConfig(model="aedmp-observer"), data, uses_force=True) == "adam"
+    assert resolve_optimizer(TrainConfig(batch_size=1), prepare([walk_short, walk_short], TrainConfig())) == "adam"
 
 
 def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):

@@ -33,8 +33,8 @@ class TrainConfig:
     a constant learning rate, stop earlier on a plateau of the loss, see plateau
     and patience), lr, lr_schedule
     (cosine|constant; Adam and Adadelta), optimizer (auto|lbfgs|adam|adadelta;
-    auto is L-BFGS when every step sees the same loss, Adam with input noise or
-    minibatches), lbfgs_memory, threads (CPU threads; default chosen from the
+    auto is L-BFGS when every step sees the same loss and its gradient, Adam with
+    input noise, minibatches or for aedmp-observer), lbfgs_memory, threads (CPU threads; default chosen from the
     problem size and the free cores), batch_size (demonstrations per movement and step;
     default all), seed, device (cpu|cuda|auto), loss_space (degrees: channels
     weighted by their variance, as evaluation measures them; or normalised),

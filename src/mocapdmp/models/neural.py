@@ -223,13 +223,20 @@ def training_threads(data: TrainingData, config: TrainConfig) -> int:
     return choose_threads(step_work(frames, (n_in, *network_layers(config))), config.threads)
 
 
-def resolve_optimizer(config: TrainConfig, data: TrainingData) -> str:
-    """``auto``: L-BFGS when every step sees the same loss (full batch, no input noise), else Adam."""
+def resolve_optimizer(config: TrainConfig, data: TrainingData, uses_force: bool = False) -> str:
+    """``auto``: L-BFGS when every step sees the same loss and its true gradient, else Adam.
+
+    Adam for input noise or minibatches (a different loss at every step) and
+    for ``aedmp-observer`` (``uses_force``): its forcing-term error is
+    relative to the target force with the gradient of that scale cut off, so
+    what backward returns is not the loss's gradient and a line search on
+    the loss fails.
+    """
     if config.optimizer != "auto":
         return config.optimizer
     noisy = config.noise is not None and config.noise_level > 0
     batched = bool(config.batch_size) and any(config.batch_size < lab.demos.shape[0] for lab in data.labels)
-    return "adam" if noisy or batched else "lbfgs"
+    return "adam" if noisy or batched or uses_force else "lbfgs"
 
 
 def plateaued(losses: list[float], patience: int, tolerance: float, scale: float) -> bool:
@@ -337,7 +344,7 @@ class Trainer:
                     layer.w.data.copy_(torch.as_tensor(resume.layer_params[f"{label}.w"]))
         params = list(self.net.parameters()) + [p for layer in self.layers.values() for p in layer.parameters()]
         self.params = FlatParams(params)
-        self.method = resolve_optimizer(config, data)
+        self.method = resolve_optimizer(config, data, cls.uses_force)
         self.opt: Adam | LBFGS | torch.optim.Optimizer
         if self.method == "adam":
             self.opt = Adam(self.params, lr=config.lr)
