@@ -188,13 +188,17 @@ def part4(walk, n_steps: int) -> str:
             trainer.opt.step()
         return n_steps / (time.perf_counter() - t)
 
-    fast = rate(lambda: trainer.losses()["total"])
-    slow = rate(looped_losses)
+    from mocapdmp.models.neural import training_threads
+    from mocapdmp.models.threads import thread_limits
+
+    with thread_limits(training_threads(prepare([walk], cfg), cfg)) as threads:  # as training runs
+        fast = rate(lambda: trainer.losses()["total"])
+        slow = rate(looped_losses)
     return "\n\n".join(
         [
             "### 4. Training throughput",
             f"Full-batch `aedmp` Adam steps on 35_01 (358 frames, 60,42,25,5), {n_steps} steps each, CPU, "
-            f"{torch.get_num_threads()} torch threads:",
+            f"{threads} torch thread{'s' if threads > 1 else ''} (the thread policy's choice):",
             table(["DMP layer", "steps/s"], [["precomputed closed form + matrix rollout", f"{fast:.0f}"],
                                             ["closed form solved each step + Python loop over frames", f"{slow:.1f}"]]),  # fmt: skip
             f"Speed-up: {fast / slow:.0f}x.",
@@ -264,7 +268,7 @@ def main() -> None:
         [
             "## AE-DMP models",
             f"`benchmarks/aedmp.py{' --quick' if args.quick else ''}`, {today()}, {machine()}, "
-            f"torch threads {torch.get_num_threads()}; whole run {time.perf_counter() - t0:.0f} s.",
+            f"training threads chosen by the thread policy; whole run {time.perf_counter() - t0:.0f} s.",
             verdict,
             p1,
             p2,

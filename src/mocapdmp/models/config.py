@@ -88,7 +88,7 @@ class TrainConfig:
     noise_level: float = 0.05
     noise_input: str = "indicator"
     plateau: float = field(
-        default=0.015,
+        default=0.0125,
         metadata={
             "help": "Stop when the training loss, as an RMS error in degrees, fell by less than this "
             "over the last --patience steps (L-BFGS, or a constant --lr-schedule; 0: run all --steps)."
