@@ -73,14 +73,23 @@ def child(spec: dict) -> dict:
     }  # fmt: skip
 
 
+TIMEOUT = 900.0  # seconds one measurement may take (--timeout)
+
+
 def measure(spec: dict, repeats: int, env: dict | None = None) -> dict:
-    """Best of ``repeats`` fresh processes (the fastest run; RMSE and steps from it)."""
+    """Best of ``repeats`` fresh processes (the fastest run; RMSE and steps from it).
+
+    A run that takes longer than TIMEOUT is stopped and reported as such.
+    """
     runs = []
     for _ in range(repeats):
-        out = subprocess.run(
-            [sys.executable, __file__, "--child", json.dumps(spec)],
-            capture_output=True, text=True, env={**os.environ, **(env or {})}, check=False,
-        )  # fmt: skip
+        try:
+            out = subprocess.run(
+                [sys.executable, __file__, "--child", json.dumps(spec)],
+                capture_output=True, text=True, env={**os.environ, **(env or {})}, check=False, timeout=TIMEOUT,
+            )  # fmt: skip
+        except subprocess.TimeoutExpired:
+            return {"seconds": float("inf"), "rmse_deg": float("nan"), "timed_out": TIMEOUT, "all_seconds": []}
         if out.returncode != 0:
             raise RuntimeError(f"measurement {spec} failed:\n{out.stderr[-3000:]}")
         runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
@@ -142,9 +151,15 @@ def load_line() -> str:
         return "load average unknown"
 
 
+def secs(r: dict) -> str:
+    return f"> {r['timed_out']:.0f} (stopped)" if r.get("timed_out") else f"{r['seconds']:.2f}"
+
+
 def fmt(r: dict) -> list[str]:
+    if r.get("timed_out"):
+        return [secs(r), "", "", ""]
     threads = r.get("threads") or [r.get("default_threads")]
-    return [f"{r['seconds']:.2f}", f"{r['rmse_deg']:.3f}", str(r.get("steps", "")), ",".join(map(str, threads))]
+    return [secs(r), f"{r['rmse_deg']:.3f}", str(r.get("steps", "")), ",".join(map(str, threads))]
 
 
 # -- the report -------------------------------------------------------------------------------
@@ -153,9 +168,11 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="fresh processes per timing (best of them)")
     parser.add_argument("--device", default="cpu", help="cpu or cuda: where the networks train")
     parser.add_argument("--threads-sweep", action="store_true", help="also time 1 and 2 threads on larger problems")
+    parser.add_argument("--timeout", type=float, default=TIMEOUT, help="seconds one measurement may take")
     parser.add_argument("--no-write", action="store_true")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    globals()["TIMEOUT"] = args.timeout
     if args.child:
         print(json.dumps(child(json.loads(args.child))))
         return
@@ -209,7 +226,8 @@ def report(args: argparse.Namespace) -> None:
 
 
 ABLATION = [
-    ("Adam 3000 steps (cosine), torch's default threads", {"optimizer": "adam", "plateau": 0.0, "threads": "torch-default"}),
+    ("Adam on one flat vector (no torch.optim), 3000 steps, torch's default threads",
+     {"optimizer": "adam", "plateau": 0.0, "threads": "torch-default"}),
     ("+ thread policy (one thread at this size)", {"optimizer": "adam", "plateau": 0.0}),
     ("L-BFGS instead of Adam, all 3000 steps", {"optimizer": "lbfgs", "plateau": 0.0}),
     ("+ stop on a plateau (the default)", {}),
@@ -280,10 +298,10 @@ def write(args: argparse.Namespace, v: dict, seconds: float) -> None:
         f"Default `train` on 35_01 (358 frames at 120 fps, 60,42,25,5, 40 bases) on {dev}: "
         f"{default['seconds']:.2f} s to {default['rmse_deg']:.3f} degrees (seeds 1 and 2: "
         + ", ".join(f"{s['rmse_deg']:.3f} in {s['seconds']:.2f} s" for s in seeds)
-        + f"), {ratio:.2f}x the prototype's {proto['seconds']:.2f} s to {proto['rmse_deg']:.3f}. "
+        + f"), {ratio:.2f}x the prototype's {secs(proto)} s to {proto['rmse_deg']:.3f}. "
         f"Goal (at most 0.35 degrees in at most 0.5x the prototype's time): {goal1}.",
         "### Which change bought what",
-        "Each row adds one change to the row above it (the first two rows are the references); "
+        "From the trainer before, each row adds one change to the row above it; "
         "`steps` is the loss-and-gradient evaluations the run made, `threads` the torch threads it trained with.",
         table(head, rows),
     ]
@@ -297,16 +315,16 @@ def write(args: argparse.Namespace, v: dict, seconds: float) -> None:
         "### Beside two busy processes",
         "Two `python -c \"while True: pass\"` processes run for the whole block (started 2 s before it).",
     ]
-    brow = [["default `train` (training only)", f"{default['seconds']:.2f}", f"{busy_default['seconds']:.2f}",
+    brow = [["default `train` (training only)", secs(default), secs(busy_default),
              f"{busy_ratio:.2f}x", ",".join(map(str, busy_default.get("threads", [])))]]  # fmt: skip
     if cli and busy_cli:
         brow.append(["`mocapdmp train` (whole command)", f"{cli['seconds']:.2f}", f"{busy_cli['seconds']:.2f}",
                      f"{busy_cli['seconds'] / cli['seconds']:.2f}x", ""])  # fmt: skip
     if v.get("busy_before") and v.get("quiet_300"):
         q, b, b1 = v["quiet_300"], v["busy_before"], v["busy_before_1"]
-        brow.append([f"trainer before ({BEFORE}), 300 steps, default threads", f"{q['seconds']:.2f}", f"{b['seconds']:.2f}",
+        brow.append([f"trainer before ({BEFORE}), 300 steps, default threads", secs(q), secs(b),
                      f"{b['seconds'] / q['seconds']:.1f}x", str(b.get("default_threads"))])  # fmt: skip
-        brow.append([f"trainer before ({BEFORE}), 300 steps, OMP_NUM_THREADS=1", "", f"{b1['seconds']:.2f}",
+        brow.append([f"trainer before ({BEFORE}), 300 steps, OMP_NUM_THREADS=1", "", secs(b1),
                      f"{b1['seconds'] / q['seconds']:.1f}x", "1"])  # fmt: skip
     busy.append(table(["", "quiet (s)", "two busy processes (s)", "ratio", "threads"], brow))
     busy.append(f"Goal (at most 2.5x the quiet time): {goal2}.")

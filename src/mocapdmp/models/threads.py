@@ -29,7 +29,7 @@ from ..core.errors import ConfigError
 WORK_PER_THREAD = 4.0e7
 """Multiply-adds of a step's forward pass per thread: a second thread is
 asked for from twice this (about 11 times 35_01's 7e6). One thread is the
-faster on 35_01 even on a quiet machine (13.5 s against 15.4 s for the
+faster on 35_01 even on a quiet machine (issue 15: 13.5 s against 15.4 s for the
 trainer before this policy); ``benchmarks/train_speed.py --threads-sweep``
 times both on larger problems to check where the second one starts to pay."""
 
