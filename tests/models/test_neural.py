@@ -21,6 +21,7 @@ def walk_short(walk_120):
 KINDS = [
     dict(model="pca-dmp", latent=3),
     dict(model="ae", **TINY),
+    dict(model="ae", optimizer="lbfgs", **TINY),
     dict(model="aedmp-observer", **TINY),
     dict(model="aedmp", **TINY),
     dict(model="aedmp", dmp_layer="one-step", dmp_weights="learned", **TINY),
@@ -182,8 +183,11 @@ def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_otherwise(walk_shor
     assert resolve_optimizer(TrainConfig(noise="masking"), data) == "adam"
     assert resolve_optimizer(TrainConfig(noise="masking", noise_level=0.0), data) == "lbfgs"
     assert resolve_optimizer(TrainConfig(optimizer="adadelta"), data) == "adadelta"
-    assert resolve_optimizer(TrainConfig(model="aedmp-observer"), data, uses_force=True) == "adam"
-    assert resolve_optimizer(TrainConfig(batch_size=1), prepare([walk_short, walk_short], TrainConfig())) == "adam"
+    assert resolve_optimizer(TrainConfig(model="aedmp-observer"), data, dmp_layer=False) == "adam"
+    assert resolve_optimizer(TrainConfig(model="ae"), data, dmp_layer=False) == "adam"
+    two = prepare([walk_short, walk_short], TrainConfig())  # one movement, two demonstrations
+    assert resolve_optimizer(TrainConfig(), two) == "adam"
+    assert resolve_optimizer(TrainConfig(optimizer="lbfgs"), two) == "lbfgs"
 
 
 def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):
@@ -194,6 +198,9 @@ def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):
     assert plateaued([0.0100001] * 5 + [0.01] * 5, 5, 1e-3, 1.0) is True
     assert plateaued([0.01] * 9, 5, 1e-3, 1.0) is False  # too short to tell
     assert plateaued([0.01] * 10, 5, 0.0, 1.0) is False  # 0 switches it off
+    # the relative part: 0.0102 -> 0.01 is 0.001 in RMS, 1% of 0.1: stopped only if under both
+    assert plateaued([0.0102] * 5 + [0.01] * 5, 5, 2e-3, 1.0, fraction=0.05) is True
+    assert plateaued([0.0102] * 5 + [0.01] * 5, 5, 2e-3, 1.0, fraction=0.005) is False
     cfg = TrainConfig(**{**TINY, "steps": 400}, patience=10, plateau=1.0)  # a loose plateau: stops early
     model = train([walk_short], cfg)
     assert 20 <= model.steps_done < 400 and len(model.history["total"]) == model.steps_done

@@ -33,9 +33,11 @@ class TrainConfig:
     a constant learning rate, stop earlier on a plateau of the loss, see plateau
     and patience), lr, lr_schedule
     (cosine|constant; Adam and Adadelta), optimizer (auto|lbfgs|adam|adadelta;
-    auto is L-BFGS when every step sees the same loss and its gradient, Adam with
-    input noise, minibatches or for aedmp-observer), lbfgs_memory, threads (CPU threads; default chosen from the
-    problem size and the free cores), batch_size (demonstrations per movement and step;
+    auto is L-BFGS for an aedmp with one demonstration per movement on a fixed
+    loss, else Adam),
+    plateau, plateau_fraction, patience, lbfgs_memory, threads (CPU threads;
+    default chosen from the problem size and the free cores), batch_size
+    (demonstrations per movement and step;
     default all), seed, device (cpu|cuda|auto), loss_space (degrees: channels
     weighted by their variance, as evaluation measures them; or normalised),
     ae_weight (weight of the plain reconstruction beside the DMP's in ``aedmp``),
@@ -72,7 +74,10 @@ class TrainConfig:
     lr_schedule: str = "cosine"
     optimizer: str = field(
         default="auto",
-        metadata={"help": "auto (L-BFGS on a full batch without noise, else Adam), lbfgs, adam or adadelta."},
+        metadata={
+            "help": "auto (aedmp with one demonstration per movement and no noise: L-BFGS; else Adam), "
+            "lbfgs, adam or adadelta."
+        },
     )
     batch_size: int | None = None
     seed: int = 0
@@ -91,8 +96,12 @@ class TrainConfig:
         default=0.0125,
         metadata={
             "help": "Stop when the training loss, as an RMS error in degrees, fell by less than this "
-            "over the last --patience steps (L-BFGS, or a constant --lr-schedule; 0: run all --steps)."
+            "and by less than --plateau-fraction of itself over the last --patience steps "
+            "(L-BFGS, or a constant --lr-schedule; 0: run all --steps)."
         },
+    )
+    plateau_fraction: float = field(
+        default=0.05, metadata={"help": "The relative part of the --plateau test (of the current error)."}
     )
     patience: int = field(default=100, metadata={"help": "Steps the --plateau test looks back over."})
     lbfgs_memory: int = field(default=50, metadata={"help": "Correction pairs L-BFGS keeps."})

@@ -81,8 +81,11 @@ def check_config(config: TrainConfig, n_channels: int) -> None:
     get_activation(config.activation)
     if config.steps < 0:
         raise ConfigError(f"--steps must be >= 0, got {config.steps}")
-    if config.plateau < 0 or config.patience < 1:
-        raise ConfigError(f"--plateau must be >= 0 and --patience >= 1, got {config.plateau} and {config.patience}")
+    if config.plateau < 0 or config.plateau_fraction < 0 or config.patience < 1:
+        raise ConfigError(
+            f"--plateau and --plateau-fraction must be >= 0 and --patience >= 1, got {config.plateau}, "
+            f"{config.plateau_fraction} and {config.patience}"
+        )
     if config.lbfgs_memory < 1:
         raise ConfigError(f"--lbfgs-memory must be at least 1, got {config.lbfgs_memory}")
     if config.threads is not None and config.threads < 1:
@@ -223,33 +226,42 @@ def training_threads(data: TrainingData, config: TrainConfig) -> int:
     return choose_threads(step_work(frames, (n_in, *network_layers(config))), config.threads)
 
 
-def resolve_optimizer(config: TrainConfig, data: TrainingData, uses_force: bool = False) -> str:
-    """``auto``: L-BFGS when every step sees the same loss and its true gradient, else Adam.
+def resolve_optimizer(config: TrainConfig, data: TrainingData, dmp_layer: bool = True) -> str:
+    """``auto``: L-BFGS for an ``aedmp`` with one demonstration per movement on a fixed loss, else Adam.
 
-    Adam for input noise or minibatches (a different loss at every step) and
-    for ``aedmp-observer`` (``uses_force``): its forcing-term error is
-    relative to the target force with the gradient of that scale cut off, so
-    what backward returns is not the loss's gradient and a line search on
-    the loss fails.
+    L-BFGS is used where it was measured to train better and faster than
+    Adam (docs/benchmarks.md: the AE-DMP comparison and training speed);
+    everything else keeps Adam: input noise and minibatches (a different
+    loss at every step); ``aedmp-observer``, whose forcing-term error is
+    relative to the target force with the gradient of that scale cut off,
+    so that backward does not return the loss's gradient and a line search
+    fails; ``ae`` (mixed: better at 358 frames, worse at 100); and
+    movements with several demonstrations, where the walk generated from
+    their mean start and goal came out further from held-out walks after
+    L-BFGS than after Adam (AE-DMP part 2, three seeds each).
     """
     if config.optimizer != "auto":
         return config.optimizer
     noisy = config.noise is not None and config.noise_level > 0
     batched = bool(config.batch_size) and any(config.batch_size < lab.demos.shape[0] for lab in data.labels)
-    return "adam" if noisy or batched or uses_force else "lbfgs"
+    several = any(lab.demos.shape[0] > 1 for lab in data.labels)
+    return "lbfgs" if dmp_layer and not (noisy or batched or several) else "adam"
 
 
-def plateaued(losses: list[float], patience: int, tolerance: float, scale: float) -> bool:
-    """Whether the loss, as an RMS error (``sqrt(loss * scale)``), fell by less than ``tolerance``.
+def plateaued(losses: list[float], patience: int, tolerance: float, scale: float, fraction: float = 1.0) -> bool:
+    """Whether the loss, as an RMS error ``e = sqrt(loss * scale)``, fell by less than ``tolerance``
+    and by less than ``fraction`` of ``e``.
 
     Compares the mean loss of the last ``patience`` steps with that of the
     ``patience`` before (means, so that a noisy loss does not stop it early).
+    The relative test keeps small errors improving (0.01 degrees is a large
+    step for a model at 0.1), the absolute one large errors.
     """
     if tolerance <= 0 or len(losses) < 2 * patience:
         return False
-    before = sum(losses[-2 * patience : -patience]) / patience
-    last = sum(losses[-patience:]) / patience
-    return math.sqrt(max(before, 0.0) * scale) - math.sqrt(max(last, 0.0) * scale) < tolerance
+    before = math.sqrt(max(sum(losses[-2 * patience : -patience]) / patience, 0.0) * scale)
+    last = math.sqrt(max(sum(losses[-patience:]) / patience, 0.0) * scale)
+    return before - last < min(tolerance, fraction * last)
 
 
 DEFAULT_HIDDEN = (60, 42, 25)
@@ -344,7 +356,7 @@ class Trainer:
                     layer.w.data.copy_(torch.as_tensor(resume.layer_params[f"{label}.w"]))
         params = list(self.net.parameters()) + [p for layer in self.layers.values() for p in layer.parameters()]
         self.params = FlatParams(params)
-        self.method = resolve_optimizer(config, data, cls.uses_force)
+        self.method = resolve_optimizer(config, data, cls.uses_layer)
         self.opt: Adam | LBFGS | torch.optim.Optimizer
         if self.method == "adam":
             self.opt = Adam(self.params, lr=config.lr)
@@ -448,7 +460,7 @@ class Trainer:
                 self.progress(TrainStep(step=step, total=total, losses=values, seconds=time.perf_counter() - t0))
                 # a decaying learning rate still has to run its course: stop early only without one
                 if (self.method == "lbfgs" or cfg.lr_schedule == "constant") and plateaued(
-                    self.history["total"][start:], cfg.patience, cfg.plateau, self.loss_scale
+                    self.history["total"][start:], cfg.patience, cfg.plateau, self.loss_scale, cfg.plateau_fraction
                 ):
                     break
                 if isinstance(self.opt, LBFGS) and self.opt.converged:
