@@ -83,8 +83,9 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
     text = "\n\n".join(
         [
             "### 1. The research's comparison on 35_01 (latent 5, 40 bases)",
-            f"Networks: the research's 60,42,25,5 with tanh, full batch, the default optimiser (L-BFGS on these "
-            f"noiseless losses) for at most {steps} steps, stopping on a plateau; defaults otherwise. "
+            f"Networks: the research's 60,42,25,5 with tanh, full batch, at most {steps} steps of the default "
+            "optimiser (`aedmp`: L-BFGS, stopping on a plateau of the loss; `ae` and `aedmp-observer`: Adam, all "
+            "steps); defaults otherwise. "
             "Rollout RMSE: free rollout from the motion's first state towards its last frame, mean (and max) over "
             "the 50 channels of the per-channel RMSE in degrees; reconstruction: the autoencoder alone, frame by frame.",
             table(["model", "frames", "rollout mean RMSE", "rollout max RMSE", "reconstruction RMSE", "steps", "train (s)"], rows),

@@ -12,13 +12,17 @@ degrees (``mocapdmp evaluate``).
 Rows:
 
 1. the prototype (``benchmarks/prototype_aedmp.py``: Adam at 1e-3, 3000 steps, torch's default threads);
-2. the trainer before this work (commit ``7b1b3ca``, extracted with ``git archive``): Adam 3000 steps, default threads;
-3. the ablation on the current code, one change at a time;
-4. the same beside two busy processes (``python -c "while True: pass"``).
+2. the trainer before this work (commit ``7b1b3ca``, extracted with ``git archive``): torch.optim.Adam,
+   3000 steps, torch's default threads;
+3. from there one change at a time: Adam on one flat vector (no torch.optim), the thread policy,
+   L-BFGS for all 3000 steps, the plateau stop (the default);
+4. the default and the trainer before beside two busy processes (``python -c "while True: pass"``).
 
     python benchmarks/train_speed.py [--repeats 3] [--device cpu|cuda] [--threads-sweep] [--no-write]
 
-About 8 minutes on 2 quiet cores at ``--repeats 3``.
+About 6 minutes on 2 quiet cores at ``--repeats 3`` (the section records its own time);
+``--device cuda`` (or ``benchmarks/gpu.py``) trains on the GPU and names it, or says that
+there is none.
 """
 
 from __future__ import annotations
