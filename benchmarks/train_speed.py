@@ -11,7 +11,8 @@ degrees (``mocapdmp evaluate``).
 
 Rows:
 
-1. the prototype (``benchmarks/prototype_aedmp.py``: Adam at 1e-3, 3000 steps, torch's default threads);
+1. the prototype (``benchmarks/prototype_aedmp.py``: Adam at 1e-3, 3000 steps), with torch's default
+   threads and with one (the goal compares with the faster of the two);
 2. the trainer before this work (commit ``7b1b3ca``, extracted with ``git archive``): torch.optim.Adam,
    3000 steps, torch's default threads;
 3. from there one change at a time: Adam on one flat vector (no torch.optim), the thread policy,
@@ -202,6 +203,7 @@ def report(args: argparse.Namespace) -> None:
         return v[key]
 
     run("proto", {"kind": "prototype", "device": dev})
+    run("proto_1", {"kind": "prototype", "device": dev, "threads": 1})
     run("default", {"kind": "project", "config": cfg})
     with before_code() as env:
         if env is not None and dev == "cpu":
@@ -285,11 +287,14 @@ def write(args: argparse.Namespace, v: dict, seconds: float) -> None:
     cli, busy_default, busy_cli = v.get("cli"), v["busy_default"], v.get("busy_cli")
     dev = args.device
     head = ["", "train (s)", "rollout RMSE (deg)", "steps", "threads"]
-    rows = [["prototype (Adam 1e-3, 3000 steps)", *fmt(proto)]]
+    proto_1 = v["proto_1"]
+    rows = [["prototype (Adam 1e-3, 3000 steps, torch's default threads)", *fmt(proto)],
+            ["prototype, one thread", *fmt(proto_1)]]  # fmt: skip
     if before:
         rows.append([f"trainer before (commit {BEFORE}, Adam 3000 steps)", *fmt(before)])
     rows += [[name, *fmt(r)] for name, r in abl]
-    ratio = default["seconds"] / proto["seconds"]
+    best_proto = min(proto["seconds"], proto_1["seconds"])  # the prototype at its faster thread count
+    ratio = default["seconds"] / best_proto
     busy_ratio = busy_default["seconds"] / default["seconds"]
     worst = max([default["rmse_deg"]] + [s["rmse_deg"] for s in seeds])
     goal1 = "met" if worst <= 0.35 and ratio <= 0.5 else "NOT met"
@@ -302,7 +307,8 @@ def write(args: argparse.Namespace, v: dict, seconds: float) -> None:
         f"Default `train` on 35_01 (358 frames at 120 fps, 60,42,25,5, 40 bases) on {dev}: "
         f"{default['seconds']:.2f} s to {default['rmse_deg']:.3f} degrees (seeds 1 and 2: "
         + ", ".join(f"{s['rmse_deg']:.3f} in {s['seconds']:.2f} s" for s in seeds)
-        + f"), {ratio:.2f}x the prototype's {secs(proto)} s to {proto['rmse_deg']:.3f}. "
+        + f"), {ratio:.2f}x the prototype's time at its faster thread count ({best_proto:.2f} s; "
+        f"{secs(proto)} s with torch's default threads) to {proto_1['rmse_deg']:.3f}. "
         f"Goal (at most 0.35 degrees in at most 0.5x the prototype's time): {goal1}.",
         "### Which change bought what",
         "From the trainer before, each row adds one change to the row above it; "
