@@ -108,7 +108,13 @@ class LatentDMP(nn.Module):
         self.register_buffer("A", _t(A, dtype))
         self.register_buffer("solve", _t(solve, dtype))
         self.register_buffer("P", _t(op.P, dtype))
-        self.register_buffer("Rg", _t(op.R.sum(axis=1) * self.alpha * self.beta, dtype))
+        Rg = op.R.sum(axis=1) * self.alpha * self.beta
+        self.register_buffer("Rg", _t(Rg, dtype))
+        # the free rollout is linear in z0, z1, z2 (its start and velocity) and the goal: one (T, 4) product
+        c = 1.0 / (2.0 * self.dt)
+        free_op = np.stack([op.P[:, 0] - 3.0 * c * op.P[:, 1], 4.0 * c * op.P[:, 1], -c * op.P[:, 1], Rg], axis=1)
+        self.register_buffer("free_op", _t(free_op, dtype))
+        self.register_buffer("start_index", torch.tensor([0, 1, 2, T - 1]))
         self.register_buffer("step", _t(np.array([tr.A[0, 0], tr.A[0, 1], tr.b0[0], tr.b1[0]]), dtype))
         if weights == "learned":
             self.w = nn.Parameter(torch.zeros(N, n_dims, dtype=dtype))
@@ -121,13 +127,16 @@ class LatentDMP(nn.Module):
         return z[:, 0], zd0, g
 
     def free(self, z: torch.Tensor) -> torch.Tensor:
-        """The rollout without forcing term from each demonstration's start, (D, T, K)."""
-        z0, zd0, g = self.start_state(z)
-        return (
-            self.P[:, 0, None] * z0[:, None, :]
-            + self.P[:, 1, None] * zd0[:, None, :]
-            + self.Rg[:, None] * g[:, None, :]
-        )
+        """The rollout without forcing term from each demonstration's start, (D, T, K).
+
+        ``P0 z0 + P1 zd0 + Rg g`` with ``zd0`` from the first three frames
+        and ``g`` the last frame (or the mean): one product with ``free_op``.
+        """
+        if self.goal_mode == "last":
+            points = z.index_select(1, self.start_index)
+        else:
+            points = torch.cat([z[:, :3], z.mean(dim=1, keepdim=True)], dim=1)
+        return self.free_op @ points
 
     def target_force(self, z: torch.Tensor) -> torch.Tensor:
         g = self.start_state(z)[2]
