@@ -51,6 +51,26 @@ def cli(args: list[object], *, before: str = "", env: dict[str, str] | None = No
     )  # fmt: skip
 
 
+def python_catches_sigint(proc: subprocess.Popen) -> None:
+    """Wait until the child's interpreter has installed its SIGINT handler (Linux: /proc SigCgt).
+
+    Before that, Ctrl-C kills any Python process (exit -2), whatever the
+    program does; on a loaded machine interpreter start-up can outlast a
+    fixed delay. Elsewhere this returns at once.
+    """
+    import time
+
+    status = Path(f"/proc/{proc.pid}/status")
+    while proc.poll() is None and status.exists():
+        try:
+            line = next(x for x in status.read_text().splitlines() if x.startswith("SigCgt:"))
+        except (OSError, StopIteration):
+            return
+        if int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)):
+            return
+        time.sleep(0.005)
+
+
 def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
     out, err = proc.communicate(timeout=600)
     return proc.returncode, out, err
@@ -155,6 +175,7 @@ def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
     for k, delay in enumerate((0.3, 0.6, 1.0, 1.5, 2.5)):
         kept = h5.read_bytes()
         proc = cli(["import-amc", big, "--asf", asf, "--fps", 120, "--out", h5, "--name", f"m{k}"])
+        python_catches_sigint(proc)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         code, _, err = finish(proc)

@@ -137,6 +137,7 @@ def train_cmd(
             raise ConfigError("--resume continues a checkpoint with its own settings: --config and --set do not apply")
         previous = load_model(resume)
         config = resume_config(previous, steps=settings.get(PREFIX + "steps"), device=settings.get(PREFIX + "device"))
+        config = config.replace(threads=settings.get(PREFIX + "threads"))
     else:
         config = config_from_options(settings, config_file=config_file, overrides=overrides)
     data = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motions), select_label=label)
