@@ -25,7 +25,7 @@ def test_import_info_export_cmu(cmu35, tmp_path: Path):
     r = run("import-amc", *files, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "run", "--out", h5)
     assert r.exit_code == 0, r.stderr
     info = json.loads(run("info", h5, "--json").stdout)
-    assert info["format"] == "mocapdmp.dataset" and info["schema_version"] == 1
+    assert info["format"] == "mocapdmp.dataset" and info["schema_version"] == 2
     by_name = {m["name"]: m for m in info["motions"]}
     assert by_name["35_01"] == {**by_name["35_01"], "frames": 358, "fps": 120.0, "label": "walk", "channels": 62}
     assert by_name["35_17"]["fps"] == 30.0 and by_name["35_17"]["label"] == "run"

@@ -7,7 +7,7 @@ import pytest
 
 from mocapdmp.core import Dataset, FileFormatError, OutputExistsError, SchemaVersionError, SkeletonMismatchError
 from mocapdmp.io import add_motions, read_amc, read_dataset, write_dataset
-from mocapdmp.io.hdf5 import DATASET_FORMAT
+from mocapdmp.io.hdf5 import DATASET_FORMAT, DATASET_SCHEMA
 
 
 @pytest.fixture()
@@ -22,7 +22,7 @@ def test_round_trip_and_attributes(two, tmp_path, tiny_asf):
     path = write_dataset(tmp_path / "d.h5", Dataset(skeleton=a.skeleton, motions=(a, b)))
     with h5py.File(path) as f:
         assert f.attrs["format"] == DATASET_FORMAT
-        assert int(f.attrs["schema_version"]) == 1
+        assert int(f.attrs["schema_version"]) == DATASET_SCHEMA == 2
         assert f.attrs["created_by"].startswith("mocapdmp ")
         g = f["motions/tiny"]
         assert g.attrs["fps"] == 30 and g.attrs["label"] == "walk" and g.attrs["angle_unit"] == "deg"

@@ -28,7 +28,7 @@ def test_train_save_load_bit_for_bit(walk_120, tmp_path):
     model = train([walk_120], TrainConfig(model="dmp", n_bases=20))
     path = save_model(model, tmp_path / "m.h5")
     with h5py.File(path) as f:
-        assert f.attrs["format"] == "mocapdmp.checkpoint" and int(f.attrs["schema_version"]) == 1
+        assert f.attrs["format"] == "mocapdmp.checkpoint" and int(f.attrs["schema_version"]) == 2
         assert f.attrs["kind"] == "dmp" and "created_by" in f.attrs
         assert f["movements/walk/weights"].shape == (20, 50)
         assert "fill" in f["movements/walk"]

@@ -127,7 +127,7 @@ def test_resume_matches_an_uninterrupted_run(walk_short):
 def test_newer_checkpoint_refused(walk_short, tmp_path):
     path = save_model(train([walk_short], TrainConfig(**TINY)), tmp_path / "m.h5")
     with h5py.File(path, "a") as f:
-        f.attrs["schema_version"] = 2
+        f.attrs["schema_version"] = 3
     with pytest.raises(SchemaVersionError, match="newer"):
         load_model(path)
 

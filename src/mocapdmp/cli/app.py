@@ -15,7 +15,7 @@ from ._common import command, error_line, interrupted_message, print_json, say, 
 
 app = typer.Typer(
     name="mocapdmp",
-    help="Learn compact generative models of human movement (DMPs, AE-DMPs) from ASF/AMC motion capture.",
+    help="Learn compact generative models of human movement (DMPs, AE-DMPs) from ASF/AMC and BVH motion capture.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -71,6 +71,41 @@ def import_amc_cmd(
     say(f"wrote {result.path}")
 
 
+@app.command("import-bvh")
+@command
+def import_bvh_cmd(
+    files: Annotated[list[Path], typer.Argument(help="BVH files, all on one skeleton.", show_default=False)],
+    out_path: Annotated[Path, typer.Option("--out", help="Dataset file (HDF5) to create or add to.")],
+    label: Annotated[Optional[str], typer.Option("--label", help="Movement shown, e.g. walk or run.")] = None,
+    name: Annotated[
+        Optional[list[str]], typer.Option("--name", help="Motion name per file (default: the file stem).")
+    ] = None,
+    fps: Annotated[
+        Optional[float], typer.Option("--fps", min=0.001, help="Frame rate (default: 1 / Frame Time of each file).")
+    ] = None,
+    length_unit: Annotated[
+        str, typer.Option("--length-unit", help="Unit of the files' lengths: mm, cm, m, in, ft or metres per unit (BVH does not say).")
+    ] = "cm",
+    up_axis: Annotated[str, typer.Option("--up-axis", help="The axis that points up: X, Y or Z.")] = "Y",
+    force: ForceOption = False,
+) -> None:
+    """Import BVH motion files into a dataset file (the travel of joints above the hips moved into the hips)."""
+    from ..services import import_bvh
+
+    unit: str | float = length_unit
+    try:
+        unit = float(length_unit)
+    except ValueError:
+        pass
+    result = import_bvh(
+        files, out=out_path, label=label, names=name or None, fps=fps, length_unit=unit, up_axis=up_axis, force=force
+    )
+    rates = result.fps if isinstance(result.fps, tuple) else (result.fps,) * len(result.names)
+    for n, frames, rate in zip(result.names, result.frames, rates):
+        say(f"imported {n}: {frames} frames at {rate:g} fps")
+    say(f"wrote {result.path}")
+
+
 @app.command("info")
 @command
 def info_cmd(
@@ -80,7 +115,7 @@ def info_cmd(
         bool, typer.Option("--config", help="Print a checkpoint's training configuration as TOML (a train --config file).")
     ] = False,
 ) -> None:
-    """Show the motions, frames, fps, labels and channels of a file."""
+    """Show the motions, frames, fps, labels and channels of a file, its skeleton and how the groups resolve on it."""
     from rich.table import Table
 
     from ..services import dataset_info
@@ -97,16 +132,35 @@ def info_cmd(
         return
     skel = info["skeleton"]
     assert isinstance(skel, dict)
+    parts = "joints" if skel["kind"] == "bvh" else "bones"
     out.print(
         f"{file}: {info['format']} (schema {info['schema_version']}, {info['created_by']}), "
-        f"skeleton {skel['name']!r} with {skel['bones']} bones, {skel['channels']} channels"
+        f"{str(skel['kind']).upper()} skeleton {skel['name']!r} with {skel[parts]} {parts}, {skel['channels']} channels",
+        markup=False,
     )
+    unit = f"{skel['length_name']}, " if skel["length_name"] else ""
+    out.print(
+        f"units: angles in {skel['angle_unit']}, lengths {unit}{skel['metres_per_unit']:.6g} m per unit; "
+        f"{skel['up_axis']} up; body root {skel['body_root']}",
+        markup=False,
+    )
+    naming = skel["naming"]
+    assert isinstance(naming, dict)
+    for line in naming["text"]:
+        out.print(line, markup=False)
     model = info.get("model")
     if isinstance(model, dict):
         moves = ", ".join(
             f"{m['label']} ({m['dmp']}, {m['frames']} frames at {m['fps']:g} fps)" for m in model["movements"]
         )
         out.print(f"model {model['kind']} on {len(model['channels'])} channels, {model['steps']} training steps: {moves}")
+        coding = model.get("rotation_coding")
+        if isinstance(coding, dict):
+            out.print(
+                f"rotations of {len(coding['joints'])} joints modelled as rotation vectors (degrees): "
+                + " ".join(coding["joints"]),
+                markup=False,
+            )
         if not info["motions"]:
             return
     table = Table("motion", "frames", "fps", "seconds", "label", "channels", "source")

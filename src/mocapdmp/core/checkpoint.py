@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .rotations import RotationCoding
 from .skeleton import Skeleton
 
 Scalar = int | float | str | bool
@@ -60,6 +61,11 @@ class Checkpoint:
         ``mean`` and ``std`` of the modelled channels, if the model normalises.
     history : dict of str to ndarray
         Loss components per training step.
+    coding : RotationCoding or None
+        How the model codes joint rotations (BVH skeletons: every joint's
+        Euler channels as a rotation vector, :mod:`mocapdmp.core.rotations`);
+        ``channels`` then holds the coded channels. None: the channels are
+        the skeleton's own (ASF).
     """
 
     kind: str
@@ -72,6 +78,7 @@ class Checkpoint:
     movements: tuple[MovementState, ...] = ()
     normaliser: dict[str, np.ndarray] = field(default_factory=dict)
     history: dict[str, np.ndarray] = field(default_factory=dict)
+    coding: RotationCoding | None = None
 
     @property
     def labels(self) -> tuple[str, ...]:

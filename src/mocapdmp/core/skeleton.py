@@ -42,6 +42,11 @@ END_SITE_SUFFIX = "/end"
 """An End Site under joint ``J`` is the joint ``J/end`` (a second one ``J/end2``, ...)."""
 
 
+DERIVED_CHANNELS: tuple[str, ...] = ("root.forward", "root.sideways", "root.yaw_rate")
+"""Channels a model derives from the body root's travel and turn (see :mod:`mocapdmp.models.rootmotion`):
+they are model channels on every skeleton, but no skeleton's."""
+
+
 def is_rotation(channel: str) -> bool:
     """Whether channel ``bone.dof`` is an angle (``rx``, ``ry``, ``rz``; the root's ``RX``, ``RY``, ``RZ``).
 

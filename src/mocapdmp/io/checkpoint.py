@@ -1,17 +1,28 @@
 """Checkpoint files (``format = mocapdmp.checkpoint``): the HDF5 layout of a trained model.
 
-Layout, schema version 1::
+Layout, schema version 2::
 
     /                       attrs: format, schema_version, created_by, kind, fps
     /config                 JSON text of the training configuration
-    /skeleton               as in dataset files (original ASF + table)
+    /skeleton               as in dataset files (original ASF or BVH header + table)
     /channels               str (n_channels,): the modelled channels
     /fill_channels          str: the other channels of the skeleton
+    /coding                 optional (BVH models): how joint rotations are coded; attr period
+    /coding/channels        str: the skeleton channels the coded channels come from
+    /coding/joints          str (n_joints,): the joints coded as rotation vectors
+    /coding/reference       float64 (n_joints, 4): each joint's reference quaternion
     /params/<name>          one dataset per learned array (network weights, ...)
     /movements/<label>      attrs: the movement's scalars; datasets: its arrays
     /normaliser/<name>      mean, std of the modelled channels (if any)
     /history/<name>         float64 (n_steps,): loss components per step
     /motions/<name>         optional motions, as in dataset files
+
+The modelled channels are skeleton channels, the channels derived from the
+root's travel (``root.forward``, ``root.sideways``, ``root.yaw_rate``) and,
+with ``/coding``, the coded ones (``UpperLeg_R.vx``: see
+:func:`mocapdmp.core.rotations.rotation_coding`, which rebuilds the coding
+from the skeleton, ``/coding/channels`` and ``/coding/joints`` on reading).
+Schema 1 (before BVH) has no skeleton ``kind`` (ASF) and no ``/coding``.
 
 Loading reads data only: arrays and JSON. Nothing is unpickled, no
 ``torch.load``. Every array is checked against this layout before it is
@@ -30,13 +41,16 @@ import numpy as np
 
 from ..core.checkpoint import Checkpoint, MovementState
 from ..core.dataset import check_motion_name
-from ..core.errors import FileFormatError
+from ..core.errors import FileFormatError, MocapDmpError
 from ..core.motion import Motion
-from ..core.skeleton import Skeleton
+from ..core.rotations import RotationCoding, rotation_coding
+from ..core.skeleton import DERIVED_CHANNELS, Skeleton
 from ._text import quote
 from .atomic import atomic_path
 from .hdf5 import (
     MOTION_FILE_FORMATS,
+    UPGRADES,
+    _upgrade_1_to_2,
     _number_attr,
     _text_attr,
     member,
@@ -53,8 +67,9 @@ from .hdf5 import (
 )
 
 CHECKPOINT_FORMAT = "mocapdmp.checkpoint"
-CHECKPOINT_SCHEMA = 1
+CHECKPOINT_SCHEMA = 2
 MOTION_FILE_FORMATS[CHECKPOINT_FORMAT] = CHECKPOINT_SCHEMA  # checkpoints may carry motions too
+UPGRADES[(CHECKPOINT_FORMAT, 1)] = _upgrade_1_to_2  # the skeleton's kind; schema 1 had no /coding
 
 MOVEMENT_ARRAYS = ("weights", "centres", "goal", "y0", "yd0", "fill")
 """Arrays every movement holds (discrete DMPs also ``widths``; ``names`` is optional)."""
@@ -102,6 +117,8 @@ def write_checkpoint(
             write_skeleton(f, checkpoint.skeleton)
             write_strings(f, "channels", checkpoint.channels)
             write_strings(f, "fill_channels", checkpoint.fill_channels)
+            if checkpoint.coding is not None:
+                _write_coding(f, checkpoint.coding)
             _write_arrays(f.create_group("params", track_order=True), checkpoint.params)
             moves = f.create_group("movements", track_order=True)
             for m in checkpoint.movements:
@@ -113,8 +130,44 @@ def write_checkpoint(
             _write_arrays(f.create_group("normaliser"), checkpoint.normaliser)
             _write_arrays(f.create_group("history", track_order=True), checkpoint.history)
             for motion in motions:
-                write_motion(f, motion)
+                write_motion(f, motion, skeleton=checkpoint.skeleton)
     return p
+
+
+def _write_coding(f: h5py.File, coding: RotationCoding) -> None:
+    g = f.create_group("coding")
+    g.attrs["period"] = float(coding.period)
+    write_strings(g, "channels", coding.channels)
+    write_strings(g, "joints", coding.joints)
+    g.create_dataset("reference", data=np.asarray(coding.reference, dtype=np.float64).reshape(-1, 4), fletcher32=True)
+
+
+def _read_coding(f: h5py.File, skeleton: Skeleton, p: Path) -> RotationCoding | None:
+    g = member(f, "coding", p, kind=h5py.Group, required=False)
+    if g is None:
+        return None
+    ch, jo, ref = (member(g, k, p) for k in ("channels", "joints", "reference"))
+    assert isinstance(ch, h5py.Dataset) and isinstance(jo, h5py.Dataset) and isinstance(ref, h5py.Dataset)
+    channels = read_strings(ch, p)
+    joints = read_strings(jo, p)
+    index = skeleton.channel_index
+    for name in channels:
+        if name not in index:
+            raise FileFormatError(f"/coding/channels names {quote(name)}, which is no channel of the file's skeleton", path=p)
+    reference = read_array(ref, p, kinds="f", shape=(len(joints), 4), finite=True)
+    if not np.allclose(np.linalg.norm(reference, axis=1), 1.0, atol=1e-6):
+        raise FileFormatError("/coding/reference should hold unit quaternions", path=p)
+    try:
+        coding = rotation_coding(skeleton, channels, joints=joints)
+    except MocapDmpError as exc:
+        raise FileFormatError(f"/coding does not fit the skeleton: {exc.message}", path=p) from None
+    period = _number_attr(g, "period", p, positive=True)
+    if not np.isclose(period, coding.period):
+        raise FileFormatError(f"/coding attribute 'period' is {period:g}, the skeleton's full turn {coding.period:g}", path=p)
+    return RotationCoding(
+        channels=coding.channels, coded=coding.coded, joints=coding.joints, orders=coding.orders,
+        euler=coding.euler, reference=reference, period=coding.period,
+    )  # fmt: skip
 
 
 def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
@@ -125,8 +178,14 @@ def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
         fps = _number_attr(f, "fps", p, positive=True)
         config = _read_config(f, p)
         skeleton = read_skeleton(f, p)
-        channels = _read_channels(f, "channels", skeleton, p)
+        coding = _read_coding(f, skeleton, p)
+        model_names = set(DERIVED_CHANNELS) | (set(coding.coded) if coding is not None else set())
+        channels = _read_channels(f, "channels", skeleton, p, also=model_names)
         fill_channels = _read_channels(f, "fill_channels", skeleton, p)
+        if coding is not None:
+            extra = [c for c in channels if c not in coding.coded and c not in DERIVED_CHANNELS]
+            if extra or [c for c in channels if c in coding.coded] != list(coding.coded):
+                raise FileFormatError("/channels should be the coded channels of /coding (and derived root channels)", path=p)
         both = set(channels) & set(fill_channels)
         if both:
             raise FileFormatError(f"channel {sorted(both)[0]!r} is both modelled and filled", path=p)
@@ -146,7 +205,7 @@ def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
             raise FileFormatError(f"/history should hold 1-D arrays of one length (steps), got shapes {sorted(lengths)}", path=p)
         return Checkpoint(
             kind=str(kind), config=config, skeleton=skeleton, channels=channels, fill_channels=fill_channels,
-            fps=fps, params=params, movements=movements, normaliser=normaliser, history=history,
+            fps=fps, params=params, movements=movements, normaliser=normaliser, history=history, coding=coding,
         )  # fmt: skip
 
 
@@ -163,13 +222,14 @@ def _read_config(f: h5py.File, p: Path) -> dict:
     return config
 
 
-def _read_channels(f: h5py.File, key: str, skeleton: Skeleton, p: Path) -> tuple[str, ...]:
+def _read_channels(f: h5py.File, key: str, skeleton: Skeleton, p: Path, *, also: set[str] = frozenset()) -> tuple[str, ...]:
+    """Channel names that must be the skeleton's (or in ``also``: derived and coded model channels)."""
     ds = member(f, key, p)
     assert isinstance(ds, h5py.Dataset)
     names = read_strings(ds, p)
     index = skeleton.channel_index
     for name in names:
-        if name not in index:
+        if name not in index and name not in also:
             raise FileFormatError(f"/{key} names {quote(name)}, which is no channel of the file's skeleton", path=p)
     if len(set(names)) != len(names):
         raise FileFormatError(f"/{key} names a channel twice", path=p)

@@ -3,16 +3,30 @@
 Every file has root attributes ``format`` (``mocapdmp.dataset``,
 ``mocapdmp.checkpoint``), an integer ``schema_version`` and ``created_by``
 (``mocapdmp X.Y.Z``). A file written by a newer schema is refused; an older
-one is upgraded on reading by explicit steps (:data:`UPGRADES`).
+one is read by the rules of its version and upgraded by explicit steps
+(:data:`UPGRADES`) before anything is added to it.
 
-Layout shared by every file that holds motions::
+Layout shared by every file that holds motions (schema 2)::
 
-    /skeleton            attrs: name, angle_unit, length_unit, mass_unit
+    /skeleton            attrs: kind (asf or bvh), name, angle_unit, length_unit, mass_unit
+    ASF skeletons:
     /skeleton/asf        the original ASF text (bytes, written back unchanged); attr sha256
     /skeleton/bones      table: id, name, parent, dof, length, direction, axis, axis_order
+    BVH skeletons (attrs also length_name, metres_per_unit, up_axis):
+    /skeleton/bvh        the BVH header text as read (HIERARCHY up to MOTION); attr sha256
+    /skeleton/joints     table: name, parent, offset, channels, end_site (for other tools)
     /motions/<name>      attrs: fps, label, source, source_sha256, angle_unit
     /motions/<name>/values    float64 (n_frames, n_channels), gzip, chunked along time
     /motions/<name>/channels  str (n_channels,); attr sha256
+    /motions/<name>/skeleton  BVH only, where the motion's own header differs from
+                              /skeleton/bvh (same joints and channels, other OFFSETs);
+                              attrs name, sha256
+
+Schema 1 (mocapdmp before BVH) has no ``kind``: its skeletons are ASF. The
+skeleton read from ``/skeleton`` is the file's; a motion with a header of
+its own is read on that header's skeleton, so every motion is written back
+with exactly the hierarchy it came with (Bandai-Namco's files come with three
+header variants whose End Site and lower-leg OFFSETs differ).
 
 Integrity: every numeric array is written with HDF5's Fletcher-32 checksum
 filter, and every text dataset (which HDF5 cannot filter) carries the
@@ -42,7 +56,7 @@ import numpy as np
 
 from .. import __version__
 from ..core.dataset import Dataset, check_motion_name
-from ..core.errors import DataError, FileFormatError, MocapDmpError, OutputExistsError, SchemaVersionError, SkeletonMismatchError
+from ..core.errors import ConfigError, DataError, FileFormatError, MocapDmpError, OutputExistsError, SchemaVersionError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
 from ._text import decode_text, encode_text, quote
@@ -50,7 +64,7 @@ from .asf import parse_asf
 from .atomic import atomic_path, writer_lock
 
 DATASET_FORMAT = "mocapdmp.dataset"
-DATASET_SCHEMA = 1
+DATASET_SCHEMA = 2
 CREATED_BY = f"mocapdmp {__version__}"
 VALUES_COMPRESSION = 1
 """gzip level of motion values (shuffled first): on CMU data level 1 writes 20% faster than level 4 for 1% more bytes."""
@@ -58,8 +72,34 @@ VALUES_COMPRESSION = 1
 _STR = h5py.string_dtype("utf-8")
 _MAX_TEXT_BYTES = 64 << 20  # an ASF or a config: far below this
 
-UPGRADES: dict[tuple[str, int], Callable[[h5py.File], None]] = {}
-"""Steps that bring an in-memory view of an old file to the next schema version: ``(format, from_version) -> step``."""
+SKELETON_KINDS = ("asf", "bvh")
+
+
+def _upgrade_1_to_2(f: h5py.File) -> None:
+    """Schema 1 -> 2: the skeleton gets its ``kind``; every schema-1 skeleton is an ASF one."""
+    g = f["skeleton"]
+    if "kind" not in g.attrs:
+        g.attrs["kind"] = "asf"
+
+
+UPGRADES: dict[tuple[str, int], Callable[[h5py.File], None]] = {(DATASET_FORMAT, 1): _upgrade_1_to_2}
+"""Steps that bring a writable old file to the next schema version: ``(format, from_version) -> step``.
+
+Reading does not change a file: it reads an old file by the rules of its
+version (``schema_version`` 1: no ``kind``, an ASF skeleton), which are the
+ones these steps write down. :func:`add_motions` applies them to its copy
+of an old file before adding to it.
+"""
+
+
+def upgrade(f: h5py.File, fmt: str, version: int, newest: int) -> None:
+    """Apply :data:`UPGRADES` to a writable file of schema ``version`` up to ``newest``."""
+    for v in range(version, newest):
+        step = UPGRADES.get((fmt, v))
+        if step is None:
+            raise FileFormatError(f"no upgrade from {fmt} schema {v} to {v + 1}", path=Path(f.filename))
+        step(f)
+        f.attrs["schema_version"] = np.int64(v + 1)
 
 
 def _open_error(path: Path, exc: OSError) -> MocapDmpError:
@@ -351,12 +391,16 @@ def read_text(ds: h5py.Dataset, path: Path) -> str:
 
 
 def write_skeleton(f: h5py.File, skeleton: Skeleton) -> None:
-    """Store the skeleton: its original ASF bytes and a parsed table for other tools."""
+    """Store the skeleton: its original ASF or BVH header text and a parsed table for other tools."""
     g = f.require_group("skeleton")
+    g.attrs["kind"] = skeleton.kind
     g.attrs["name"] = skeleton.name
     g.attrs["angle_unit"] = skeleton.units.angle
     g.attrs["length_unit"] = skeleton.units.length
     g.attrs["mass_unit"] = skeleton.units.mass
+    if skeleton.is_bvh:
+        _write_bvh_skeleton(g, skeleton)
+        return
     write_text(g, "asf", skeleton.asf_text)
     parents = skeleton.parents
     table = np.array(
@@ -387,18 +431,87 @@ def write_skeleton(f: h5py.File, skeleton: Skeleton) -> None:
     g.create_dataset("bones", data=table, fletcher32=table.size > 0)
 
 
+def _write_bvh_skeleton(g: h5py.Group, skeleton: Skeleton) -> None:
+    from .bvh import format_bvh_hierarchy
+
+    g.attrs["length_name"] = skeleton.units.length_name
+    g.attrs["metres_per_unit"] = float(skeleton.metres_per_unit)
+    g.attrs["up_axis"] = skeleton.up_axis
+    write_text(g, "bvh", format_bvh_hierarchy(skeleton))
+    width = max([len(j.name.encode()) for j in skeleton.joints] + [1])
+    table = np.array(
+        [
+            (j.name.encode(), (j.parent or "").encode(), j.offset, " ".join(j.channels).encode(), j.end_site)
+            for j in skeleton.joints
+        ],
+        dtype=[
+            ("name", f"S{width}"),
+            ("parent", f"S{width}"),
+            ("offset", "f8", (3,)),
+            ("channels", "S72"),
+            ("end_site", "?"),
+        ],
+    )
+    g.create_dataset("joints", data=table, fletcher32=table.size > 0)
+
+
+def file_schema(f: h5py.File) -> int:
+    """The schema version of an open file (checked by :func:`check_header`)."""
+    return int(f.attrs["schema_version"])
+
+
+def skeleton_kind(g: h5py.Group, path: Path, version: int) -> str:
+    """``asf`` or ``bvh``: the ``kind`` attribute, which schema 1 files lack (their skeletons are ASF)."""
+    if version < 2:
+        return "asf"
+    kind = _text_attr(g, "kind", path)
+    if kind not in SKELETON_KINDS:
+        raise FileFormatError(f"{g.name} attribute 'kind' should be {' or '.join(SKELETON_KINDS)}, got {quote(kind or '')}", path=path)
+    return str(kind)
+
+
 def read_skeleton(f: h5py.File, path: Path) -> Skeleton:
-    """The skeleton of a file, parsed from its ASF text (so every ASF check applies)."""
+    """The skeleton of a file, parsed from its ASF or BVH text (so every reader's check applies)."""
     g = member(f, "skeleton", path, kind=h5py.Group)
     assert g is not None
+    if skeleton_kind(g, path, file_schema(f)) == "bvh":
+        ds = member(g, "bvh", path)
+        assert isinstance(ds, h5py.Dataset)
+        return _bvh_skeleton(read_text(ds, path), g, _text_attr(g, "name", path) or "bvh", path)
     ds = member(g, "asf", path)
     assert isinstance(ds, h5py.Dataset)
     text = read_text(ds, path)
     return parse_asf(text, path=f"{path}:/skeleton/asf")
 
 
-def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
-    """Store one motion under ``/<group>/<name>``."""
+def _bvh_skeleton(text: str, units: h5py.Group, name: str, path: Path, where: str = "/skeleton/bvh") -> Skeleton:
+    """A BVH header stored in a file, with the length unit and up axis of the group ``units``."""
+    from .bvh import parse_bvh_hierarchy
+
+    metres = _number_attr(units, "metres_per_unit", path, positive=True)
+    up = _text_attr(units, "up_axis", path)
+    try:
+        return parse_bvh_hierarchy(text, path=f"{path}:{where}", name=name, length_unit=metres, up_axis=up or "")
+    except ConfigError as exc:
+        raise FileFormatError(f"{units.name}: {exc.message}", path=path) from None
+
+
+def _own_header(motion: Motion, skeleton: Skeleton | None) -> str | None:
+    """The BVH header text to store with a motion: its own, where it differs from the file skeleton's."""
+    if skeleton is None or not motion.skeleton.is_bvh:
+        return None
+    from .bvh import format_bvh_hierarchy
+
+    text = format_bvh_hierarchy(motion.skeleton)
+    return text if text != format_bvh_hierarchy(skeleton) else None
+
+
+def write_motion(f: h5py.File, motion: Motion, group: str = "motions", *, skeleton: Skeleton | None = None) -> None:
+    """Store one motion under ``/<group>/<name>``.
+
+    ``skeleton`` is the file's: a BVH motion whose header differs from it
+    keeps its own (``/motions/<name>/skeleton``).
+    """
     check_motion_name(motion.name)
     if np.isinf(motion.values).any():
         raise DataError(f"motion {motion.name!r} holds infinite values; NaN marks a missing value, infinity nothing")
@@ -420,11 +533,15 @@ def write_motion(f: h5py.File, motion: Motion, group: str = "motions") -> None:
     g.attrs["source"] = motion.source or ""
     g.attrs["source_sha256"] = motion.source_sha256 or ""
     g.attrs["angle_unit"] = motion.skeleton.units.angle
+    header = _own_header(motion, skeleton)
+    if header is not None:
+        write_text(g, "skeleton", header).attrs["name"] = motion.skeleton.name
 
 
 def read_motion(g: h5py.Group, skeleton: Skeleton, path: Path) -> Motion:
     """One motion group, checked against the schema and the skeleton."""
     name = g.name.rsplit("/", 1)[-1]
+    skeleton = _motion_skeleton(g, skeleton, path)
     values_ds = member(g, "values", path)
     channels_ds = member(g, "channels", path)
     assert isinstance(values_ds, h5py.Dataset) and isinstance(channels_ds, h5py.Dataset)
@@ -453,6 +570,22 @@ def read_motion(g: h5py.Group, skeleton: Skeleton, path: Path) -> Motion:
         raise FileFormatError(f"motion {g.name}: {message}", path=path) from None
 
 
+def _motion_skeleton(g: h5py.Group, skeleton: Skeleton, path: Path) -> Skeleton:
+    """The skeleton of a stored motion: its own BVH header if it has one, else the file's."""
+    own = member(g, "skeleton", path, required=False)
+    if own is None:
+        return skeleton
+    if not skeleton.is_bvh:
+        raise FileFormatError(f"{g.name} has a skeleton of its own, but the file's skeleton is an ASF one", path=path)
+    assert isinstance(own, h5py.Dataset)
+    root = g.file["skeleton"]
+    name = _text_attr(own, "name", path, required=False, default=skeleton.name) or skeleton.name
+    sk = _bvh_skeleton(read_text(own, path), root, name, path, where=own.name)
+    if not sk.same_structure(skeleton):
+        raise FileFormatError(f"{own.name} has other joints or channels than /skeleton/bvh", path=path)
+    return sk
+
+
 def read_motions(f: h5py.File, path: Path, group: str = "motions") -> Dataset:
     skeleton = read_skeleton(f, path)
     motions = []
@@ -475,6 +608,10 @@ def skeleton_difference(a: Skeleton, b: Skeleton) -> str | None:
     six significant digits ASF files carry.
     """
     close = lambda x, y: all(math.isclose(p, q, rel_tol=1e-6, abs_tol=1e-9) for p, q in zip(x, y))  # noqa: E731
+    if a.kind != b.kind:
+        return f"one is an {a.kind.upper()} skeleton, the other a {b.kind.upper()} one"
+    if a.is_bvh:
+        return _bvh_difference(a, b, close)
     if a.units.angle != b.units.angle or not close((a.units.length, a.units.mass), (b.units.length, b.units.mass)):
         return f"units differ (length {a.units.length:g} {a.units.angle} here, {b.units.length:g} {b.units.angle} there)"
     if a.root.order != b.root.order or a.root.axis != b.root.axis:
@@ -492,6 +629,24 @@ def skeleton_difference(a: Skeleton, b: Skeleton) -> str | None:
             return f"bone {x.name!r} points another way"
     if a.hierarchy != b.hierarchy:
         return "the hierarchy differs"
+    return None
+
+
+def _bvh_difference(a: Skeleton, b: Skeleton, close: Callable[[Sequence[float], Sequence[float]], bool]) -> str | None:
+    """How BVH skeleton ``b`` differs from ``a``; OFFSETs may differ (each motion keeps its header)."""
+    if a.up_axis != b.up_axis:
+        return f"the up axis differs ({a.up_axis} here, {b.up_axis} there)"
+    if not close((a.metres_per_unit,), (b.metres_per_unit,)):
+        return f"the length unit differs ({a.metres_per_unit:g} m here, {b.metres_per_unit:g} m there)"
+    names_a = [j.name for j in a.joints]
+    names_b = [j.name for j in b.joints]
+    if names_a != names_b:
+        return f"joints differ ({', '.join(sorted(set(names_a) ^ set(names_b))[:4]) or 'order'})"
+    for x, y in zip(a.joints, b.joints):
+        if x.parent != y.parent:
+            return f"joint {x.name!r} has another parent"
+        if x.channels != y.channels:
+            return f"joint {x.name!r} has other channels ({' '.join(x.channels)} here, {' '.join(y.channels)} there)"
     return None
 
 
@@ -547,7 +702,7 @@ def _write_new(tmp: Path, dataset: Dataset) -> None:
         write_skeleton(f, dataset.skeleton)
         f.create_group("motions", track_order=True)
         for m in dataset.motions:
-            write_motion(f, m)
+            write_motion(f, m, skeleton=dataset.skeleton)
 
 
 def add_motions(path: str | PathLike[str], motions: Sequence[Motion], *, force: bool = False) -> Path:
@@ -572,6 +727,7 @@ def add_motions(path: str | PathLike[str], motions: Sequence[Motion], *, force: 
                 _write_new(tmp, Dataset(skeleton=skeleton, motions=tuple(motions)))
             return p
         with open_file(p, [DATASET_FORMAT], {DATASET_FORMAT: DATASET_SCHEMA}) as f:
+            version = file_schema(f)
             stored = read_skeleton(f, p)
             group = member(f, "motions", p, kind=h5py.Group, required=False)
             existing = set(group) if group is not None else set()
@@ -583,10 +739,11 @@ def add_motions(path: str | PathLike[str], motions: Sequence[Motion], *, force: 
             )
         with atomic_path(p, copy_existing=True) as tmp:
             with h5py.File(tmp, "a") as f:
+                upgrade(f, DATASET_FORMAT, version, DATASET_SCHEMA)
                 parent = f.require_group("motions")
                 for m in motions:
                     if m.name in parent:
                         del parent[m.name]
-                    write_motion(f, m)
+                    write_motion(f, m, skeleton=stored)
                 f.attrs["created_by"] = CREATED_BY
     return p

@@ -4,7 +4,7 @@ Domain objects in and out; services never print and never exit. Long
 operations report progress through a callback.
 
 Names load on first use, so a command that only reads and writes files
-(``import-amc``, ``export-amc``, ``export-bvh --from-amc``, ``info``) never
+(``import-amc``, ``import-bvh``, ``export-amc``, ``export-bvh``, ``info``) never
 imports torch, matplotlib or scipy.signal (tests/test_layers.py checks it).
 """
 
@@ -14,7 +14,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # for type checkers and editors; at run time names load lazily
-    from .dataset import ExportResult, ImportResult, dataset_info, export_amc, import_amc
+    from .dataset import ExportResult, ImportResult, dataset_info, export_amc, import_amc, import_bvh
     from .export import BVHResult, export_bvh
     from .inputs import load_motion, load_motions
     from .models import (
@@ -39,6 +39,7 @@ _FILE_SERVICES = {
     "dataset_info": ".dataset",
     "export_amc": ".dataset",
     "import_amc": ".dataset",
+    "import_bvh": ".dataset",
     "BVHResult": ".export",
     "export_bvh": ".export",
     "load_motion": ".inputs",

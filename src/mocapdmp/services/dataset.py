@@ -1,4 +1,4 @@
-"""Dataset services: import AMC files, describe a file, export a motion as AMC."""
+"""Dataset services: import AMC and BVH files, describe a file, export a motion as AMC."""
 
 from __future__ import annotations
 
@@ -8,9 +8,12 @@ from os import PathLike
 from pathlib import Path
 
 from ..core.dataset import Dataset, check_label
-from ..core.errors import ConfigError, DataError, MocapDmpError, UnknownNameError
+from ..core.errors import ConfigError, DataError, MocapDmpError, SkeletonMismatchError, UnknownNameError
+from ..core.kinematics import merge_root_chain
 from ..core.motion import Motion
-from ..io import CHECKPOINT_FORMAT, add_motions, read_amc, read_asf, read_checkpoint, read_dataset, read_file_info, write_amc
+from ..core.naming import describe_groups, resolve_groups
+from ..core.skeleton import Skeleton, body_root
+from ..io import CHECKPOINT_FORMAT, add_motions, read_amc, read_asf, read_bvh, read_checkpoint, read_dataset, read_file_info, write_amc
 from ..io.amc import format_amc
 from ..io.asf import asf_bytes
 from ..io.atomic import atomic_path, check_writable
@@ -23,7 +26,8 @@ class ImportResult:
     path: Path
     names: tuple[str, ...]
     frames: tuple[int, ...]
-    fps: float
+    fps: float | tuple[float, ...]
+    """The frame rate (AMC), or each motion's (BVH)."""
 
 
 def import_amc(
@@ -74,6 +78,101 @@ def import_amc(
     )
 
 
+def read_bvh_motion(
+    path: str | PathLike[str],
+    *,
+    fps: float | None = None,
+    name: str | None = None,
+    label: str | None = None,
+    length_unit: str | float = "cm",
+    up_axis: str = "Y",
+) -> Motion:
+    """A BVH file as mocapdmp takes it in: :func:`mocapdmp.io.read_bvh`, then the root chain merged.
+
+    The travel of joints above the body root (Bandai-Namco's ``joint_Root``)
+    is moved into the body root (:func:`mocapdmp.core.kinematics.merge_root_chain`),
+    so that every motion on a skeleton travels through the same channels;
+    every joint keeps its position.
+    """
+    return merge_root_chain(read_bvh(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis))
+
+
+def import_bvh(
+    files: Sequence[str | PathLike[str]],
+    *,
+    out: str | PathLike[str],
+    label: str | None = None,
+    names: Sequence[str] | None = None,
+    fps: float | None = None,
+    length_unit: str | float = "cm",
+    up_axis: str = "Y",
+    force: bool = False,
+) -> ImportResult:
+    """Read BVH files and add them to a dataset file (see :func:`read_bvh_motion`).
+
+    Parameters
+    ----------
+    files
+        BVH files, all on one skeleton (same joints and channels; OFFSETs
+        may differ: each motion keeps its own header).
+    out
+        The dataset file; created if missing, added to otherwise.
+    label, names, force
+        As for :func:`import_amc`.
+    fps
+        Overrides every file's ``Frame Time``.
+    length_unit, up_axis
+        What BVH files do not record: the unit of their lengths (``cm``,
+        ``mm``, ``m``, ``in``, ``ft`` or metres per unit) and the up axis.
+    """
+    if not files:
+        raise ConfigError("no BVH files given")
+    check_label(label)
+    if names is not None and len(names) != len(files):
+        raise ConfigError(f"{len(names)} names for {len(files)} files: give one --name per file")
+    motions = []
+    for i, path in enumerate(files):
+        name = names[i] if names is not None else None
+        m = read_bvh_motion(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis)
+        if motions and not m.skeleton.same_structure(motions[0].skeleton):
+            raise SkeletonMismatchError(
+                f"has other joints or channels than {motions[0].source}: import it into another file", path=path
+            )
+        motions.append(m)
+    add_motions(out, motions, force=force)
+    return ImportResult(
+        path=Path(out),
+        names=tuple(m.name for m in motions),
+        frames=tuple(m.n_frames for m in motions),
+        fps=tuple(m.fps for m in motions),
+    )
+
+
+def skeleton_info(skeleton: Skeleton) -> dict[str, object]:
+    """A JSON-ready description of a skeleton: kind, units, body root, naming scheme and groups."""
+    resolution = resolve_groups(skeleton)
+    return {
+        "name": skeleton.name,
+        "kind": skeleton.kind,
+        "bones": len(skeleton.bones),
+        "joints": len(skeleton.joint_names),
+        "channels": len(skeleton.channels),
+        "angle_unit": skeleton.units.angle,
+        "length_unit": skeleton.units.length,
+        "length_name": skeleton.units.length_name,
+        "metres_per_unit": skeleton.metres_per_unit,
+        "up_axis": skeleton.up_axis,
+        "body_root": body_root(skeleton),
+        "naming": {
+            "scheme": resolution.scheme,
+            "prefix": resolution.prefix,
+            "groups": {g: list(j) for g, j in resolution.groups.items()},
+            "feet": {s: list(j) for s, j in resolution.feet.items()},
+            "text": list(describe_groups(resolution)),
+        },
+    }
+
+
 def dataset_info(path: str | PathLike[str]) -> dict[str, object]:
     """A JSON-ready description of a mocapdmp HDF5 file and its motions."""
     header = read_file_info(path)
@@ -91,18 +190,15 @@ def dataset_info(path: str | PathLike[str]) -> dict[str, object]:
             ],  # fmt: skip
             "steps": int(len(ckpt.history.get("total", ()))),
             "config": ckpt.config,
+            "rotation_coding": None if ckpt.coding is None else {
+                "joints": list(ckpt.coding.joints), "coded": list(ckpt.coding.coded), "unit": "deg",
+            },
         }
     return {
         "path": str(path),
         **header,
         "model": model_info,
-        "skeleton": {
-            "name": dataset.skeleton.name,
-            "bones": len(dataset.skeleton.bones),
-            "channels": len(dataset.skeleton.channels),
-            "angle_unit": dataset.skeleton.units.angle,
-            "length_unit": dataset.skeleton.units.length,
-        },
+        "skeleton": skeleton_info(dataset.skeleton),
         "motions": [
             {
                 "name": m.name,
@@ -156,6 +252,11 @@ def export_amc(
     """
     dataset = read_dataset(path)
     m = pick_motion(dataset, motion, path)
+    if m.skeleton.is_bvh:
+        raise ConfigError(
+            f"motion {m.name!r} is on a BVH skeleton, which AMC cannot hold (AMC needs an ASF skeleton); "
+            "write it with export-bvh"
+        )
     amc_path = Path(out)
     asf_path = None if asf_out is None else Path(asf_out)
     # check every output before writing any, so an error leaves nothing half done
@@ -198,4 +299,7 @@ def no_motions_message(path: str | PathLike[str]) -> str:
     return "holds no motions"
 
 
-__all__ = ["ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc", "no_motions_message", "pick_motion", "write_amc"]
+__all__ = [
+    "ExportResult", "ImportResult", "dataset_info", "export_amc", "import_amc", "import_bvh", "no_motions_message",
+    "pick_motion", "read_bvh_motion", "skeleton_info", "write_amc",
+]  # fmt: skip

@@ -25,8 +25,13 @@ class BVHResult:
 def export_bvh(
     motion: Motion, out: str | PathLike[str], *, scale: float | str = 1.0, force: bool = False
 ) -> BVHResult:
-    """Write a complete motion as BVH; ``scale`` a factor on lengths, or ``metres``."""
-    from ..io.bvh import metres_per_unit, write_bvh
+    """Write a complete motion as BVH; ``scale`` a factor on lengths, or ``metres``.
+
+    A motion on a BVH skeleton is written on that skeleton (its own header:
+    hierarchy, joint names, offsets, channel layout); one on an ASF skeleton
+    is converted. ``metres`` scales by the skeleton's metres per length unit.
+    """
+    from ..io.bvh import write_bvh
 
     if isinstance(scale, str):
         if scale not in ("metres", "meters"):
@@ -35,7 +40,7 @@ def export_bvh(
             except ValueError:
                 raise ConfigError(f"--scale: expected a number or 'metres', got {scale[:80]!r}") from None
         else:
-            scale = metres_per_unit(motion.skeleton.units.length)
+            scale = motion.skeleton.metres_per_unit
     if not np.isfinite(scale) or scale <= 0:
         raise ConfigError(f"--scale must be a positive number, got {scale}")
     path = write_bvh(motion, out, scale=float(scale), force=force)

@@ -1,4 +1,4 @@
-"""Inputs as users give them: dataset files, ``FILE.h5:MOTION``, or AMC files with their ASF and fps."""
+"""Inputs as users give them: dataset files, ``FILE.h5:MOTION``, AMC files with their ASF and fps, or BVH files."""
 
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ from ..core.errors import ConfigError, DataError, MocapDmpError, UnknownNameErro
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
 from ..io import read_amc, read_asf, read_dataset
-from .dataset import no_motions_message, pick_motion
+from .dataset import no_motions_message, pick_motion, read_bvh_motion
 
 AMC_SUFFIXES = (".amc",)
+BVH_SUFFIXES = (".bvh",)
 
 
 def split_motion_ref(text: str) -> tuple[Path, str | None]:
@@ -31,6 +32,10 @@ def is_amc(path: str | PathLike[str]) -> bool:
     return Path(path).suffix.lower() in AMC_SUFFIXES
 
 
+def is_bvh(path: str | PathLike[str]) -> bool:
+    return Path(path).suffix.lower() in BVH_SUFFIXES
+
+
 def load_motions(
     inputs: Sequence[str | PathLike[str]],
     *,
@@ -40,12 +45,15 @@ def load_motions(
     motions: Sequence[str] = (),
     select_label: str | None = None,
 ) -> tuple[Motion, ...]:
-    """Read motions from dataset files, ``FILE.h5:MOTION`` references and AMC files.
+    """Read motions from dataset files, ``FILE.h5:MOTION`` references, AMC and BVH files.
 
     Parameters
     ----------
     inputs
-        Paths. AMC files need ``asf`` and ``fps`` (and take ``label``).
+        Paths. AMC files need ``asf`` and ``fps`` (and take ``label``). BVH
+        files carry their skeleton and frame rate (``fps`` overrides it) and
+        take ``label``; they are read as ``import-bvh`` reads them
+        (:func:`mocapdmp.services.dataset.read_bvh_motion`).
     motions
         Keep only motions with these names.
     select_label
@@ -65,6 +73,9 @@ def load_motions(
             if skeleton is None:
                 skeleton = read_asf(asf)
             out.append(read_amc(text, skeleton, fps=fps, label=label))
+            continue
+        if is_bvh(text):
+            out.append(read_bvh_motion(text, fps=fps, label=label))
             continue
         path, name = split_motion_ref(text)
         dataset = read_dataset(path)
@@ -99,7 +110,7 @@ def load_motion(
     label: str | None = None,
     motion: str | None = None,
 ) -> Motion:
-    """Exactly one motion: an AMC file, ``FILE.h5:MOTION``, or a file with one motion (or ``motion``)."""
+    """Exactly one motion: an AMC or BVH file, ``FILE.h5:MOTION``, or a file with one motion (or ``motion``)."""
     found = load_motions([item], asf=asf, fps=fps, label=label, motions=[motion] if motion else ())
     if len(found) != 1:
         raise ConfigError(

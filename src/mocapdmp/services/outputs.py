@@ -1,4 +1,4 @@
-"""Writing a result motion where the user asked: an AMC file or a dataset file."""
+"""Writing a result motion where the user asked: an AMC, a BVH or a dataset file."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from pathlib import Path
 
 from ..core.errors import ConfigError
 from ..core.motion import Motion
-from ..io import add_motions, write_amc
+from ..io import add_motions, write_amc, write_bvh
 
-MOTION_SUFFIXES = {".amc": "AMC", ".h5": "HDF5", ".hdf5": "HDF5"}
+MOTION_SUFFIXES = {".amc": "AMC", ".bvh": "BVH", ".h5": "HDF5", ".hdf5": "HDF5"}
 
 
 def check_motion_output(out: str | PathLike[str]) -> Path:
@@ -19,13 +19,30 @@ def check_motion_output(out: str | PathLike[str]) -> Path:
     return path
 
 
-def write_motion_output(motion: Motion, out: str | PathLike[str], *, force: bool = False) -> Path:
-    """Write ``motion`` as AMC (a complete motion) or add it to a dataset file.
+def check_output_format(path: Path, motion: Motion) -> None:
+    """AMC needs an ASF skeleton: refuse an AMC output of a motion on a BVH skeleton before anything is done."""
+    if path.suffix.lower() == ".amc" and motion.skeleton.is_bvh:
+        raise ConfigError(
+            f"--out {path}: an AMC file needs an ASF skeleton, and this motion is on the BVH skeleton "
+            f"{motion.skeleton.name!r}; write {path.with_suffix('.bvh').name} (or a .h5 dataset file) instead"
+        )
 
-    An existing AMC file is replaced only with ``force``; in an existing
-    dataset file a motion of the same name is replaced only with ``force``.
+
+def write_motion_output(motion: Motion, out: str | PathLike[str], *, force: bool = False) -> Path:
+    """Write ``motion`` as AMC or BVH (a complete motion) or add it to a dataset file.
+
+    BVH is written on the motion's own skeleton: a BVH skeleton's hierarchy,
+    joint names, offsets and channel layout as they were read, or an ASF
+    skeleton converted (:func:`mocapdmp.io.write_bvh`). AMC needs an ASF
+    skeleton. An existing AMC or BVH file is replaced only with ``force``;
+    in an existing dataset file a motion of the same name is replaced only
+    with ``force``.
     """
     path = check_motion_output(out)
-    if path.suffix.lower() == ".amc":
+    check_output_format(path, motion)
+    suffix = path.suffix.lower()
+    if suffix == ".amc":
         return write_amc(motion, path, force=force)
+    if suffix == ".bvh":
+        return write_bvh(motion, path, force=force)
     return add_motions(path, [motion], force=force)
