@@ -87,6 +87,14 @@ def import_bvh_cmd(
         str, typer.Option("--length-unit", help="Unit of the files' lengths: mm, cm, m, in, ft or metres per unit (BVH does not say).")
     ] = "cm",
     up_axis: Annotated[str, typer.Option("--up-axis", help="The axis that points up: X, Y or Z.")] = "Y",
+    keep_root_chain: Annotated[
+        bool,
+        typer.Option(
+            "--keep-root-chain",
+            help="Keep the travel of joints above the hips where the file has it (default: moved into the hips, "
+            "so every motion travels through the same channels).",
+        ),
+    ] = False,
     force: ForceOption = False,
 ) -> None:
     """Import BVH motion files into a dataset file (the travel of joints above the hips moved into the hips)."""
@@ -98,8 +106,9 @@ def import_bvh_cmd(
     except ValueError:
         pass
     result = import_bvh(
-        files, out=out_path, label=label, names=name or None, fps=fps, length_unit=unit, up_axis=up_axis, force=force
-    )
+        files, out=out_path, label=label, names=name or None, fps=fps, length_unit=unit, up_axis=up_axis,
+        merge=not keep_root_chain, force=force,
+    )  # fmt: skip
     rates = result.fps if isinstance(result.fps, tuple) else (result.fps,) * len(result.names)
     for n, frames, rate in zip(result.names, result.frames, rates):
         say(f"imported {n}: {frames} frames at {rate:g} fps")

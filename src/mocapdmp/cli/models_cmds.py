@@ -12,10 +12,13 @@ from ..models.reconstruction import DEFAULT_METHOD
 from ._common import command, err, out, print_json
 from .app import ForceOption, app
 
-InputsArg = Annotated[list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION) or AMC files.", show_default=False)]
+InputsArg = Annotated[
+    list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION), AMC files or BVH files.", show_default=False)
+]
 AsfOption = Annotated[Optional[Path], typer.Option("--asf", help="Skeleton of AMC inputs.", metavar="FILE.asf")]
 FpsInOption = Annotated[
-    Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it).", metavar="FPS")
+    Optional[float],
+    typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it); overrides a BVH input's.", metavar="FPS"),
 ]
 
 
@@ -72,7 +75,7 @@ def evaluate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
     inputs: InputsArg,
     motion: Annotated[Optional[list[str]], typer.Option("--motion", help="Evaluate only these motions.")] = None,
-    label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC or BVH inputs.")] = None,
     goal: Annotated[str, typer.Option("--goal", help="Goal of each rollout: own (the motion's) or stored.")] = "own",
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
     asf: AsfOption = None,
@@ -123,7 +126,7 @@ def parse_goal(items: list[str] | None) -> dict[str, float]:
 @command
 def generate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5.")],
     movement: Annotated[Optional[str], typer.Option("--movement", help="The movement (label) to generate.")] = None,
     frames: Annotated[Optional[int], typer.Option("--frames", min=2, help="Number of frames.")] = None,
     tau: Annotated[Optional[float], typer.Option("--tau", help="Temporal scaling: 2 is twice as slow.")] = None,
@@ -132,7 +135,9 @@ def generate_cmd(
         Optional[str], typer.Option("--start-from", help="Start from another movement's state (LABEL) or a motion's first frames.")
     ] = None,
     goal_from: Annotated[Optional[str], typer.Option("--goal-from", help="Goal pose: the last frame of this motion.")] = None,
-    goal: Annotated[Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat).")] = None,
+    goal: Annotated[
+        Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat), e.g. rtibia.rx=40, LowerLeg_R.rz=40.")
+    ] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the generated motion.")] = None,
     asf: Annotated[
         Optional[Path], typer.Option("--asf", help="Skeleton of an AMC file given to --start-from or --goal-from.", metavar="FILE.asf")
@@ -169,7 +174,7 @@ def generate_cmd(
 @command
 def interpolate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint with two movements or more.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5.")],
     from_label: Annotated[str, typer.Option("--from", help="The movement it starts as (e.g. walk).")],
     to_label: Annotated[str, typer.Option("--to", help="The movement it turns into (e.g. run).")],
     center: Annotated[Optional[float], typer.Option("--center", help="Frame where the blend is half way (default: the middle).")] = None,
@@ -211,13 +216,15 @@ def export_bvh_cmd(
     file: Annotated[Optional[Path], typer.Argument(help="A mocapdmp HDF5 file that holds motions.")] = None,
     out_path: Annotated[Path, typer.Option("--out", help="BVH file to write.")] = Path("out.bvh"),
     motion: Annotated[Optional[str], typer.Option("--motion", help="Motion name (may be left out if the file holds one).")] = None,
-    from_amc: Annotated[Optional[Path], typer.Option("--from-amc", help="Convert this AMC file instead (with --asf, --fps).")] = None,
-    scale: Annotated[str, typer.Option("--scale", help="Length factor, or 'metres' (CMU: inches / 0.45).")] = "1",
+    from_amc: Annotated[
+        Optional[Path], typer.Option("--from-amc", help="Convert this AMC file (with --asf, --fps) or BVH file instead.")
+    ] = None,
+    scale: Annotated[str, typer.Option("--scale", help="Length factor, or 'metres' (CMU: inches / 0.45; BVH: its length unit).")] = "1",
     asf: AsfOption = None,
     fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Write a motion as BVH, which Blender imports out of the box."""
+    """Write a motion as BVH, which Blender imports out of the box: on its own BVH skeleton, or converted from ASF."""
     from ..core.errors import ConfigError
     from ..services import export_bvh, load_motion
     from ..services.dataset import pick_motion
@@ -238,10 +245,11 @@ def export_bvh_cmd(
 @command
 def reconstruct_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
-    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps) or DATA.h5:MOTION.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5: the complete motion.")],
+    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps), a BVH file or DATA.h5:MOTION.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5: the complete motion.")],
     missing: Annotated[
-        Optional[list[str]], typer.Option("--missing", help="Missing bone, channel or group (repeat): rtibia, rtibia.rx, right-leg.")
+        Optional[list[str]],
+        typer.Option("--missing", help="Missing bone or joint, channel or group (repeat): rtibia, rtibia.rx, UpperLeg_R, right-leg."),
     ] = None,
     frames: Annotated[Optional[str], typer.Option("--frames", help="Where they are missing: A:B, 0-based, half-open.")] = None,
     method: Annotated[str, typer.Option("--method", help="One of: {methods}.", metavar="NAME")] = DEFAULT_METHOD,
@@ -249,7 +257,7 @@ def reconstruct_cmd(
         Optional[list[str]],
         typer.Option("--option", help="A setting of the method: KEY=VALUE (repeat), e.g. prior=5 for latent.", metavar="KEY=VALUE"),
     ] = None,
-    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC or BVH input.")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,

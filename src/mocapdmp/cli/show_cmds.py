@@ -17,7 +17,7 @@ from .models_cmds import AsfOption, FpsInOption, split_names
 def plot_cmd(
     kind: Annotated[str, typer.Argument(help="loss, rmse, joints, forcing, latent, interpolation or reconstruction.")],
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
-    data: Annotated[Optional[list[str]], typer.Argument(help="Motions: DATA.h5, DATA.h5:MOTION or AMC files.")] = None,
+    data: Annotated[Optional[list[str]], typer.Argument(help="Motions: DATA.h5, DATA.h5:MOTION, AMC or BVH files.")] = None,
     out_path: Annotated[Path, typer.Option("--out", help="FIG.png, FIG.pdf or FIG.svg.")] = Path("figure.png"),
     motion: Annotated[Optional[str], typer.Option("--motion", help="The motion to show (default: the first).")] = None,
     channel: Annotated[Optional[str], typer.Option("--channel", help="The channel to show (joints, reconstruction).")] = None,
@@ -48,10 +48,10 @@ def plot_cmd(
 @app.command("render")
 @command
 def render_cmd(
-    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps) or FILE.h5:MOTION.")],
+    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps), a BVH file or FILE.h5:MOTION.")],
     out_path: Annotated[Path, typer.Option("--out", help="walk.gif, walk.mp4 (needs ffmpeg) or walk.png (filmstrip).")],
     compare: Annotated[Optional[str], typer.Option("--compare", help="A second motion drawn beside the first.")] = None,
-    highlight: Annotated[Optional[list[str]], typer.Option("--highlight", help="Bones or groups drawn in red.")] = None,
+    highlight: Annotated[Optional[list[str]], typer.Option("--highlight", help="Bones, joints or groups drawn in red.")] = None,
     view: Annotated[str, typer.Option("--view", help="side, front or 3d.")] = "side",
     label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
     asf: AsfOption = None,

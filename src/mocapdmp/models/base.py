@@ -23,12 +23,13 @@ import numpy as np
 from ..core.checkpoint import Checkpoint, MovementState
 from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.motion import Motion
-from ..core.skeleton import Skeleton
+from ..core.rotations import RotationCoding, euler_joints
+from ..core.skeleton import Skeleton, is_rotation
 from ..dmp import DiscreteDMP, RhythmicDMP, dmp_from_state, dmp_state
 from ..dmp.fit import derivatives
 from .config import TrainConfig
-from .data import DEFAULT_LABEL, TrainingData, model_values
-from .rootmotion import DERIVED, heading, integrate
+from .data import DEFAULT_LABEL, TrainingData, coded_values, model_values, source_values
+from .rootmotion import DERIVED, heading, integrate, travel_axes, turn_root
 
 if TYPE_CHECKING:
     import torch
@@ -65,7 +66,12 @@ class Movement:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """A motion and the model's free rollout of it, both in degrees on the modelled channels."""
+    """A motion and the model's free rollout of it, both in degrees on the modelled channels.
+
+    ``channels`` are the skeleton's (:attr:`Model.source_channels`): a BVH
+    model's rollout is decoded into Euler angles, continuous from the
+    motion's first frame.
+    """
 
     name: str
     label: str
@@ -98,6 +104,85 @@ class Model(ABC):
     history: dict[str, np.ndarray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     training_frames: np.ndarray | None = field(default=None, repr=False)
+    coding: RotationCoding | None = field(default=None, repr=False)
+    """How joint rotations are coded (BVH models, see :mod:`mocapdmp.models.data`); ``channels`` are then coded."""
+
+    # --- the channels -------------------------------------------------------
+    @property
+    def source_channels(self) -> tuple[str, ...]:
+        """The skeleton channels the model reads and writes (Euler angles), and the derived root channels.
+
+        Equal to :attr:`channels` unless rotations are coded.
+        """
+        if self.coding is None:
+            return self.channels
+        return self.coding.channels + tuple(c for c in self.channels if c in DERIVED)
+
+    @property
+    def selection(self) -> tuple[str, ...]:
+        """Channel names that select the model's channels again (``TrainConfig.channels``, to resume training)."""
+        return self.channels if self.coding is None else self.coding.channels
+
+    def values_of(self, motion: Motion) -> np.ndarray:
+        """A motion in the model's channels (coded where the model codes), shape (T, C)."""
+        return model_values(motion, self.channels, self.coding)
+
+    def to_source(self, values: np.ndarray, *, start: np.ndarray | None = None) -> np.ndarray:
+        """Model channel values (T, C) as :attr:`source_channels` values (T, S), Euler angles continuous.
+
+        ``start`` (values of :attr:`source_channels` for one frame) picks the
+        Euler branch and turn of frame 0.
+        """
+        if self.coding is None:
+            return values
+        coded = [self.channels.index(c) for c in self.coding.coded]
+        first = None if start is None else np.asarray(start)[: len(self.coding.channels)]
+        euler = source_values(np.asarray(values)[:, coded], self.coding, start=first)
+        derived = [self.channels.index(c) for c in self.channels if c in DERIVED]
+        return np.concatenate([euler, np.asarray(values)[:, derived]], axis=1)
+
+    def model_pose(self, pose: dict[str, float], reference: np.ndarray) -> dict[str, float]:
+        """A pose on :attr:`source_channels` (channel -> value) as values of model channels.
+
+        Without a coding it is the pose itself. With one, a joint any of whose
+        Euler channels the pose names is coded whole: its other angles come
+        from ``reference`` (a point (K,) of the DMP space, e.g. the stored
+        goal) decoded.
+        """
+        if self.coding is None:
+            return dict(pose)
+        coding = self.coding
+        base = dict(zip(self.source_channels, self.to_source(self.decode(np.asarray(reference)[None]))[0]))
+        base.update(pose)
+        out: dict[str, float] = {}
+        joints = euler_joints(self.skeleton, coding.channels)
+        for joint, (_order, names) in joints.items():
+            if joint in coding.joints and set(names) & set(pose):
+                one = Motion(
+                    values=np.array([[base[c] for c in coding.channels]]), channels=coding.channels,
+                    fps=self.fps, skeleton=self.skeleton, name="pose",
+                )  # fmt: skip
+                coded = dict(zip(coding.coded, coded_values(one, coding)[0]))
+                for axis in ("vx", "vy", "vz"):
+                    out[f"{joint}.{axis}"] = float(coded[f"{joint}.{axis}"])
+        for c, v in pose.items():
+            if c in self.channels:
+                out[c] = float(v)
+        return out
+
+    def pose_error(self, z: np.ndarray, pose: dict[str, float]) -> float:
+        """RMS difference between ``decode(z)`` (z of shape (K,)) and ``pose`` on its channels (angles in degrees, modulo a turn)."""
+        if self.coding is None:
+            idx = [self.channels.index(c) for c in pose]
+            target = np.array([pose[c] for c in pose], dtype=np.float64)
+            return float(np.sqrt(np.mean((self.decode(z[None])[0][idx] - target) ** 2)))
+        values = self.to_source(self.decode(np.asarray(z)[None]))[0]
+        idx = [self.source_channels.index(c) for c in pose]
+        diff = values[idx] - np.array([pose[c] for c in pose], dtype=np.float64)
+        turn = 360.0 if self.skeleton.units.angle == "deg" else 2 * np.pi
+        angle = np.array([is_rotation(c) for c in pose])
+        diff[angle] = (diff[angle] + turn / 2) % turn - turn / 2
+        return float(np.sqrt(np.mean(diff**2)))
 
     # --- the space the DMPs live in -----------------------------------------
     @abstractmethod
@@ -178,6 +263,7 @@ class Model(ABC):
             kind=self.kind, config=self.config.to_json(), skeleton=self.skeleton, channels=self.channels,
             fill_channels=self.fill_channels, fps=self.fps, params=params,
             movements=tuple(movements), normaliser=self.extra_normaliser(), history=dict(self.history),
+            coding=self.coding,
         )  # fmt: skip
 
     @classmethod
@@ -192,7 +278,7 @@ class Model(ABC):
             config=TrainConfig.from_json(checkpoint.config), skeleton=checkpoint.skeleton,
             channels=tuple(checkpoint.channels), fill_channels=tuple(checkpoint.fill_channels),
             fps=float(checkpoint.fps), movements=movements, history=dict(checkpoint.history),
-            training_frames=checkpoint.params.get("training_frames"),
+            training_frames=checkpoint.params.get("training_frames"), coding=checkpoint.coding,
         )  # fmt: skip
         return cls._restore(checkpoint, base)
 
@@ -266,13 +352,18 @@ class Model(ABC):
         """A motion of every skeleton channel: the modelled ones from ``values``, the others from the fill.
 
         ``fill`` (F,) or (T, F) replaces the movement's stored fill (e.g. a blend
-        of two). Learned root speeds are integrated into travel and heading.
+        of two). Coded rotations are decoded into the joints' Euler angles
+        (continuous, principal at frame 0). Learned root speeds are
+        integrated into travel and heading.
         """
         mv = self.movement(label)
         full = np.empty((values.shape[0], len(self.skeleton.channels)))
         index = self.skeleton.channel_index
-        plain = [j for j, c in enumerate(self.channels) if c in index]
-        full[:, [index[self.channels[j]] for j in plain]] = values[:, plain]
+        source, out = self.channels, values
+        if self.coding is not None:
+            source, out = self.source_channels, self.to_source(values)
+        plain = [j for j, c in enumerate(source) if c in index]
+        full[:, [index[source[j]] for j in plain]] = out[:, plain]
         if self.fill_channels:
             full[:, [index[c] for c in self.fill_channels]] = mv.fill if fill is None else fill
         if DERIVED[0] in self.channels:
@@ -280,17 +371,23 @@ class Model(ABC):
         return Motion(values=full, channels=self.skeleton.channels, fps=fps, skeleton=self.skeleton, name=name, label=mv.label)
 
     def _integrate_root(self, full: np.ndarray, values: np.ndarray, fps: float, name: str) -> np.ndarray:
-        """Turn the learned body-frame speeds and yaw rate into root travel and heading."""
+        """Turn the learned body-frame speeds and yaw rate into the body root's travel and heading.
+
+        The body root's horizontal translation channels (``root.TX``/``root.TZ``
+        on CMU, ``Hips.tx``/``Hips.tz`` on Bandai-Namco: the skeleton's up
+        axis decides, see :mod:`.rootmotion`) start at the first frame's and
+        follow the integrated speeds; the body root turns about the up axis
+        by the integrated yaw (:func:`.rootmotion.turn_root`).
+        """
         index = self.skeleton.channel_index
         feats = np.stack([values[:, self.channels.index(c)] for c in DERIVED], axis=1)
         still = Motion(values=full[:1], channels=self.skeleton.channels, fps=fps, skeleton=self.skeleton, name=name)
         psi0 = float(heading(still)[0])
-        x, z, psi = integrate(feats, fps, x0=full[0, index["root.TX"]], z0=full[0, index["root.TZ"]], psi0=psi0)
-        full[:, index["root.TX"]] = x
-        full[:, index["root.TZ"]] = z
-        if "root.RY" in index:
-            turn = psi - psi0
-            full[:, index["root.RY"]] += np.degrees(turn) if self.skeleton.units.angle == "deg" else turn
+        across, _, along = travel_axes(self.skeleton)
+        x, z, psi = integrate(feats, fps, x0=full[0, index[across]], z0=full[0, index[along]], psi0=psi0)
+        full[:, index[across]] = x
+        full[:, index[along]] = z
+        turn_root(self.skeleton, full, psi - psi0)
         return full
 
     def encode_state(self, values: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -309,14 +406,14 @@ class Model(ABC):
         No teacher forcing: the model gets only the start state and the goal.
         The motion is resampled to the movement's frame rate first if needed.
         """
-        model_values(motion.frames(0, 1), self.channels)  # the channels match, before anything else
+        self.values_of(motion.frames(0, 1))  # the channels match, before anything else
         label = self.label_for(motion)
         mv = self.movement(label)
         notes = []
         at_rate = motion.at_fps(mv.fps)
         if at_rate is not motion:
             notes.append(f"resampled {motion.name} from {motion.fps:g} to {mv.fps:g} fps")
-        truth = model_values(at_rate, self.channels)
+        truth = self.values_of(at_rate)
         if np.isnan(truth).any():
             raise DataError(f"motion {motion.name!r} has missing values; evaluate needs complete motions")
         z, z0, zd0, z_goal = self.encode_state(truth, mv.dt)
@@ -327,7 +424,10 @@ class Model(ABC):
         else:
             raise UnknownNameError("goal source", goal, ("own", "stored"))
         generated = self.generate_values(label, frames=at_rate.n_frames, start=(z0, zd0), goal=g)
+        if self.coding is not None:  # compared as the skeleton's own Euler angles
+            truth = model_values(at_rate, self.source_channels)
+            generated = self.to_source(generated, start=truth[0])
         return Reproduction(
-            name=motion.name, label=label, truth=truth, generated=generated, channels=self.channels,
+            name=motion.name, label=label, truth=truth, generated=generated, channels=self.source_channels,
             fps=mv.fps, notes=tuple(notes),
         )  # fmt: skip

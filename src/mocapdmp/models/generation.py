@@ -28,14 +28,14 @@ def start_state(model: Model, source: str | Motion) -> State:
         dmp = model.movement(source).dmp
         return dmp.y0_, dmp.yd0_
     motion = source.at_fps(model.fps)
-    _, z0, zd0, _ = model.encode_state(model_values(motion, model.channels), 1.0 / model.fps)
+    _, z0, zd0, _ = model.encode_state(model.values_of(motion), 1.0 / model.fps)
     return z0, zd0
 
 
 def last_pose(model: Model, motion: Motion) -> dict[str, float]:
-    """Every modelled angle of a motion's last frame (a goal pose for :func:`solve_goal`)."""
-    last = model_values(motion, model.channels)[-1]
-    return {c: float(v) for c, v in zip(model.channels, last) if is_rotation(c)}
+    """Every modelled angle of a motion's last frame (a goal pose for :func:`solve_goal`), as the skeleton's channels."""
+    last = model_values(motion, model.source_channels)[-1]
+    return {c: float(v) for c, v in zip(model.source_channels, last) if is_rotation(c)}
 
 
 @dataclass(frozen=True)
@@ -72,17 +72,21 @@ def solve_goal(
     it is carried into the latent space; this finds the latent goal by
     minimising the decoded pose's error on the requested channels (a little
     ridge towards the stored goal keeps the other channels sensible), with
-    L-BFGS through the decoder.
+    L-BFGS through the decoder. ``pose`` names the skeleton's channels
+    (:attr:`Model.source_channels`); a model that codes rotations matches
+    the requested joints' coded rotations (:meth:`Model.model_pose`), and
+    the residuals are measured on the Euler angles asked for.
     """
     if not pose:
         raise ConfigError("no goal pose given")
-    unknown = [c for c in pose if c not in model.channels]
+    unknown = [c for c in pose if c not in model.source_channels]
     if unknown:
-        raise UnknownNameError("modelled channel", unknown[0], model.channels)
+        raise UnknownNameError("modelled channel", unknown[0], model.source_channels)
     g0 = np.asarray(model.movement(label).goal, dtype=np.float64)
     mean, std = model.normaliser
-    idx = [model.channels.index(c) for c in pose]
-    target = np.array([pose[c] for c in pose], dtype=np.float64)
+    targets = model.model_pose(pose, g0)
+    idx = [model.channels.index(c) for c in targets]
+    target = np.array([targets[c] for c in targets], dtype=np.float64)
     tn = torch.as_tensor((target - mean[idx]) / std[idx], dtype=torch.float32)
     w = torch.as_tensor(std[idx] ** 2 / np.mean(std[idx] ** 2), dtype=torch.float32)
     g = torch.nn.Parameter(torch.as_tensor(g0, dtype=torch.float32))
@@ -99,13 +103,11 @@ def solve_goal(
 
     opt.step(closure)
     goal = g.detach().double().numpy()
-
-    def residual(z: np.ndarray) -> float:
-        return float(np.sqrt(np.mean((model.decode(z[None])[0][idx] - target) ** 2)))
-
+    requested = np.array([pose[c] for c in pose], dtype=np.float64)
     return GoalSolution(
-        goal=goal, channels=tuple(pose), target=target, residual_deg=residual(goal), unmodified_residual_deg=residual(g0)
-    )
+        goal=goal, channels=tuple(pose), target=requested, residual_deg=model.pose_error(goal, pose),
+        unmodified_residual_deg=model.pose_error(g0, pose),
+    )  # fmt: skip
 
 
 def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:

@@ -30,7 +30,8 @@ from typing import Any, ClassVar
 import numpy as np
 import torch
 
-from ..core.channels import GROUPS
+from ..core.naming import resolve_groups
+from ..core.skeleton import Skeleton
 from ..core.checkpoint import Checkpoint
 from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.progress import Progress, TrainStep, no_progress
@@ -92,15 +93,19 @@ def check_config(config: TrainConfig, n_channels: int) -> None:
         raise ConfigError(f"--latent {config.latent} is larger than the {n_channels} modelled channels")
 
 
-def limb_groups(channels: tuple[str, ...], skeleton_bones: tuple[str, ...]) -> list[list[str]]:
-    """What ``--noise limbs`` drops: every bone with modelled channels, and every named group."""
+def limb_groups(channels: tuple[str, ...], skeleton: Skeleton) -> list[list[str]]:
+    """What ``--noise limbs`` drops: every bone (BVH joint) with modelled channels, and every named group.
+
+    The groups resolve on the skeleton's naming scheme (:func:`mocapdmp.core.naming.resolve_groups`);
+    on a skeleton of no known scheme only single joints are dropped.
+    """
     out: list[list[str]] = []
-    for bone in skeleton_bones:
+    for bone in skeleton.bone_names:
         chans = [c for c in channels if c.split(".", 1)[0] == bone]
         if chans:
             out.append(chans)
-    for name in GROUPS:
-        chans = [c for c in channels if c.split(".", 1)[0] in GROUPS[name]]
+    for joints in resolve_groups(skeleton).groups.values():
+        chans = [c for c in channels if c.split(".", 1)[0] in joints]
         if chans:
             out.append(chans)
     return out
@@ -276,7 +281,7 @@ class Trainer:
         self.high_t = torch.as_tensor((pooled.max(axis=0) - self.mean) / self.std, dtype=f32, device=self.device)
         self.groups = None
         if config.noise == "limbs":
-            self.groups = group_matrix(data.channels, limb_groups(data.channels, data.skeleton.bone_names)).to(self.device)
+            self.groups = group_matrix(data.channels, limb_groups(data.channels, data.skeleton)).to(self.device)
         # one (numpy) DMP per movement fixes the basis; the layer uses exactly that basis
         self.dmps = {}
         self.layers: dict[str, LatentDMP] = {}

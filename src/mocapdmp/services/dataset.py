@@ -86,15 +86,19 @@ def read_bvh_motion(
     label: str | None = None,
     length_unit: str | float = "cm",
     up_axis: str = "Y",
+    merge: bool = True,
 ) -> Motion:
     """A BVH file as mocapdmp takes it in: :func:`mocapdmp.io.read_bvh`, then the root chain merged.
 
     The travel of joints above the body root (Bandai-Namco's ``joint_Root``)
     is moved into the body root (:func:`mocapdmp.core.kinematics.merge_root_chain`),
-    so that every motion on a skeleton travels through the same channels;
-    every joint keeps its position.
+    so that every motion on a skeleton travels through the same channels:
+    every joint from the body root down keeps its position, and the joints
+    above it (carriers without bones of their own) stay at rest. ``merge``
+    False keeps the file's root chain as it is.
     """
-    return merge_root_chain(read_bvh(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis))
+    motion = read_bvh(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis)
+    return merge_root_chain(motion) if merge else motion
 
 
 def import_bvh(
@@ -106,6 +110,7 @@ def import_bvh(
     fps: float | None = None,
     length_unit: str | float = "cm",
     up_axis: str = "Y",
+    merge: bool = True,
     force: bool = False,
 ) -> ImportResult:
     """Read BVH files and add them to a dataset file (see :func:`read_bvh_motion`).
@@ -124,6 +129,10 @@ def import_bvh(
     length_unit, up_axis
         What BVH files do not record: the unit of their lengths (``cm``,
         ``mm``, ``m``, ``in``, ``ft`` or metres per unit) and the up axis.
+    merge
+        Move the travel of joints above the body root into it (default);
+        False keeps each file's root chain, so that even those carriers are
+        written back as they were.
     """
     if not files:
         raise ConfigError("no BVH files given")
@@ -133,7 +142,7 @@ def import_bvh(
     motions = []
     for i, path in enumerate(files):
         name = names[i] if names is not None else None
-        m = read_bvh_motion(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis)
+        m = read_bvh_motion(path, fps=fps, name=name, label=label, length_unit=length_unit, up_axis=up_axis, merge=merge)
         if motions and not m.skeleton.same_structure(motions[0].skeleton):
             raise SkeletonMismatchError(
                 f"has other joints or channels than {motions[0].source}: import it into another file", path=path

@@ -14,9 +14,10 @@ from ..core.channels import resolve_channels
 from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.kinematics import forward_kinematics
 from ..core.motion import Motion
+from ..core.naming import GROUP_NAMES, group_joints
+from ..core.skeleton import Skeleton, is_rotation
 from ..io.atomic import atomic_path
 from ..models import Model
-from ..models.data import model_values
 from ..models.generation import Blend
 from ..plots import (
     new_figure,
@@ -60,11 +61,25 @@ class PlotRequest:
                 return m
         raise UnknownNameError("motion", self.motion, [m.name for m in self.motions])
 
-    def pick_channel(self, default: str) -> str:
-        channel = self.channel or default
-        if channel not in self.model.channels:
-            raise UnknownNameError("modelled channel", channel, self.model.channels)
+    def pick_channel(self, default: str | None = None) -> str:
+        """The channel asked for, or ``default`` (a knee: ``rtibia.rx`` on CMU), among the model's skeleton channels."""
+        channels = self.model.source_channels
+        channel = self.channel or default or _knee(self.model)
+        if channel not in channels:
+            raise UnknownNameError("modelled channel", channel, channels)
         return channel
+
+
+def _knee(model: Model) -> str:
+    """The default channel of the joints and reconstruction figures: the right knee's first angle, else the first channel."""
+    channels = model.source_channels
+    if "rtibia.rx" in channels:
+        return "rtibia.rx"
+    try:
+        knee = group_joints("right-foreleg", model.skeleton)
+    except UnknownNameError:
+        knee = ()
+    return next((c for c in channels if knee and c.rsplit(".", 1)[0] == knee[0] and is_rotation(c)), channels[0])
 
 
 def _loss(req: PlotRequest):  # type: ignore[no-untyped-def]
@@ -88,8 +103,8 @@ def _rmse(req: PlotRequest):  # type: ignore[no-untyped-def]
 def _joints(req: PlotRequest):  # type: ignore[no-untyped-def]
     m = req.pick()
     rep = req.model.reproduce(m)
-    channel = req.pick_channel("rtibia.rx" if "rtibia.rx" in req.model.channels else req.model.channels[0])
-    j = req.model.channels.index(channel)
+    channel = req.pick_channel()
+    j = rep.channels.index(channel)
     fig = new_figure()
     plot_joints(fig.subplots(), rep.fps, rep.truth[:, j], rep.generated[:, j], channel,
                 f"{channel}: {m.name} and the {req.model.kind} model's rollout ({req.model_name})")  # fmt: skip
@@ -104,7 +119,7 @@ def _forcing(req: PlotRequest):  # type: ignore[no-untyped-def]
     mv = req.model.movement(label)
     dmp = mv.dmp
     m = m.at_fps(mv.fps)
-    z = req.model.encode(model_values(m, req.model.channels))
+    z = req.model.encode(req.model.values_of(m))
     T = z.shape[0]
     if isinstance(dmp, RhythmicDMP):
         goal = z.mean(axis=0)
@@ -129,7 +144,7 @@ def _latent(req: PlotRequest):  # type: ignore[no-untyped-def]
         raise ConfigError("the latent figure needs motions: give DATA.h5 after the model")
     by_label: dict[str, list[np.ndarray]] = {}
     for m in req.motions:
-        by_label.setdefault(m.label or m.name, []).append(req.model.encode(model_values(m, req.model.channels)))
+        by_label.setdefault(m.label or m.name, []).append(req.model.encode(req.model.values_of(m)))
     latents = {k: np.concatenate(v) for k, v in by_label.items()}
     K = next(iter(latents.values())).shape[1]
     if K > 8:
@@ -160,7 +175,7 @@ def _reconstruction(req: PlotRequest):  # type: ignore[no-untyped-def]
     from .reconstruct import reconstruct
 
     m = req.pick()
-    channel = req.pick_channel("rtibia.rx" if "rtibia.rx" in req.model.channels else req.model.channels[0])
+    channel = req.pick_channel()
     missing = req.missing or (channel.split(".")[0],)
     chans = resolve_channels(list(missing), m.skeleton, among=m.channels)
     if channel not in chans:
@@ -222,19 +237,27 @@ def render_to_file(
             raise DataError("--compare: the two motions are on different skeletons")
         poses.append(forward_kinematics(compare))
         titles.append(compare.name)
-    bones = [c.split(".")[0] for c in resolve_channels(list(highlight), motion.skeleton)] if highlight else []
-    if highlight:
-        bones += [b for name in highlight for b in _group_bones(name, motion)]
+    bones = highlighted(highlight, motion.skeleton)
     with atomic_path(path, force=force, keep_suffix=True) as tmp:
-        render_motion(poses, tmp, fps=fps or motion.fps, titles=titles, highlight=sorted(set(bones)), view=view)
+        render_motion(poses, tmp, fps=fps or motion.fps, titles=titles, highlight=bones, view=view)
     return path
 
 
-def _group_bones(name: str, motion: Motion) -> list[str]:
-    from ..core.channels import GROUPS
+def highlighted(names: Sequence[str], skeleton: Skeleton) -> list[str]:
+    """The points of the forward kinematics' pose that ``--highlight`` names (bones, joints, channels, groups).
 
-    if name in GROUPS:
-        return [b for b in GROUPS[name] if b in motion.skeleton.bone_names]
-    if name in motion.skeleton.bone_names:
-        return [name]
-    return []
+    A group resolves on the skeleton's naming scheme (an unknown scheme is an
+    error listing the joints; joint names still work); on BVH a highlighted
+    joint's End Sites are highlighted with it, so its last segment is drawn red too.
+    """
+    if not names:
+        return []
+    out = {c.rsplit(".", 1)[0] for c in resolve_channels(list(names), skeleton)}
+    for name in names:
+        if name in GROUP_NAMES:
+            out.update(group_joints(name, skeleton))
+        elif name in skeleton.joint_names:
+            out.add(name)
+    if skeleton.is_bvh:
+        out.update(j.name for j in skeleton.joints if j.end_site and j.parent in out)
+    return sorted(out)

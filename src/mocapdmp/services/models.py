@@ -61,11 +61,12 @@ def train(
     """
     motions = data.motions if isinstance(data, Dataset) else tuple(data)
     if resume is not None:
-        config = config.replace(channels=resume.channels) if not config.channels else config
-    prepared = prepare(motions, config)
+        config = config.replace(channels=resume.selection) if not config.channels else config
+    prepared = prepare(motions, config, coding=None if resume is None else resume.coding)
     model = model_class(config.model).train(prepared, config, progress, resume)
     model.notes = prepared.notes
     model.training_frames = prepared.frames  # for the reconstruction baselines (nearest, pca, mean)
+    model.coding = prepared.coding  # BVH: how the channels code the joints' rotations
     return model
 
 

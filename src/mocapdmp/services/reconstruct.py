@@ -129,7 +129,7 @@ def reconstruct(
     solver = method_class(method).fit(model, options)
     if not motion.skeleton.same_structure(model.skeleton):
         raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
-    absent = [c for c in model.channels if c not in motion.channels and c not in DERIVED]
+    absent = [c for c in model.source_channels if c not in motion.channels and c not in DERIVED]
     if absent:
         raise SkeletonMismatchError(
             f"motion {motion.name!r} lacks {len(absent)} of the model's channels (e.g. {', '.join(absent[:4])})"
@@ -166,6 +166,10 @@ def reconstruct(
     rmse = mean = None
     if cols and np.isfinite(truth).all():
         err = out[a:b][:, cols] - truth
+        turn = 360.0 if motion.skeleton.units.angle == "deg" else 2 * np.pi
+        rot = np.array([units[c] == "deg" for c in declared])
+        off = rot & (np.abs(err) > turn / 2)  # an angle a whole turn away is the same angle (BVH angles wrap)
+        err[off] = (err[off] + turn / 2) % turn - turn / 2
         if motion.skeleton.units.angle == "rad":
             rot = np.array([units[c] == "deg" for c in declared])
             err[:, rot] = np.degrees(err[:, rot])
@@ -180,7 +184,8 @@ def reconstruct(
 
 def _fill_unmodelled(model: Model, motion: Motion, observed: np.ndarray, out: np.ndarray) -> list[str]:
     """Missing channels the model does not model (root, near-constant bones) take the training values, in place."""
-    idx = [i for i, c in enumerate(motion.channels) if c not in model.channels and not observed[:, i].all()]
+    modelled = set(model.source_channels)
+    idx = [i for i, c in enumerate(motion.channels) if c not in modelled and not observed[:, i].all()]
     if not idx:
         return []
     label = motion.label if motion.label in model.movements else None

@@ -22,9 +22,10 @@ import numpy as np
 from ...core.errors import ConfigError
 from ...core.motion import Motion, resample_values, same_rate
 from ...core.options import build
+from ...core.skeleton import is_rotation
 from ..base import Model
-from ..data import model_values
-from ..rootmotion import DERIVED
+from ..data import angle_period, model_values
+from ..rootmotion import DERIVED, travel_axes
 
 
 @dataclass(frozen=True)
@@ -113,25 +114,36 @@ def model_view(model: Model, motion: Motion, observed: np.ndarray) -> ModelView:
     """The model's view of ``motion`` whose entries are observed where ``observed`` (T, motion channels).
 
     The derived root channels (speeds, yaw rate) count as observed where the
-    root's horizontal translation is. A motion at another frame rate is
-    resampled to the model's and back (missing entries are bridged only to
-    resample; they stay missing).
+    body root's horizontal translation is. A coded joint (BVH models: its
+    rotation vector) is observed where all three of its Euler channels are;
+    its filled values go back as Euler angles, each missing stretch turned
+    by whole turns to meet the observed value beside it. A motion at another
+    frame rate is resampled to the model's and back (missing entries are
+    bridged only to resample; they stay missing).
     """
     values = np.where(observed, motion.values, np.nan)
-    plain = [j for j, c in enumerate(model.channels) if c not in DERIVED]
-    motion_cols = [motion.channels.index(model.channels[j]) for j in plain]
+    source = model.source_channels
+    plain = [j for j, c in enumerate(source) if c not in DERIVED]
+    motion_cols = [motion.channels.index(source[j]) for j in plain]
     n = motion.n_frames
-    obs_m = np.ones((n, len(model.channels)), dtype=bool)
+    obs_m = np.ones((n, len(source)), dtype=bool)
     obs_m[:, plain] = observed[:, motion_cols]
-    derived = [j for j, c in enumerate(model.channels) if c in DERIVED]
+    derived = [j for j, c in enumerate(source) if c in DERIVED]
     if derived:
-        root_cols = [motion.channels.index(c) for c in ("root.TX", "root.TZ") if c in motion.channels]
+        across, _, along = travel_axes(motion.skeleton)
+        root_cols = [motion.channels.index(c) for c in (across, along) if c in motion.channels]
         obs_m[:, derived] = observed[:, root_cols].all(axis=1, keepdims=True)
-    vals_m = model_values(motion.replace(values=values), model.channels)
+    if model.coding is not None:
+        obs_m = _coded_observed(model, obs_m)
+    vals_m = model_values(motion.replace(values=values), model.channels, model.coding)
+    angles = [k for k, j in enumerate(plain) if model.coding is not None and is_rotation(source[j])]
 
     def put_back(filled: np.ndarray) -> np.ndarray:
         out = values.copy()
-        out[:, motion_cols] = np.where(observed[:, motion_cols], values[:, motion_cols], filled[:, plain])
+        back = model.to_source(filled)
+        out[:, motion_cols] = np.where(observed[:, motion_cols], values[:, motion_cols], back[:, plain])
+        if angles:
+            _meet_turns(out, observed, [motion_cols[k] for k in angles], angle_period(motion.skeleton))
         return out
 
     if same_rate(motion.fps, model.fps):
@@ -144,3 +156,36 @@ def model_view(model: Model, motion: Motion, observed: np.ndarray) -> ModelView:
         put_back=lambda filled: put_back(resample_values(filled, n)),
         notes=(f"resampled {motion.name} from {motion.fps:g} to the model's {model.fps:g} fps and back",),
     )
+
+
+def _coded_observed(model: Model, obs_source: np.ndarray) -> np.ndarray:
+    """Which model channels are observed, from which source channels are: a coded joint needs all three angles."""
+    coding = model.coding
+    assert coding is not None
+    source = model.source_channels
+    out = np.ones((obs_source.shape[0], len(model.channels)), dtype=bool)
+    euler = {f"{j}.{axis}": names for j, names in zip(coding.joints, coding.euler) for axis in ("vx", "vy", "vz")}
+    for k, c in enumerate(model.channels):
+        names = euler.get(c, (c,))
+        out[:, k] = obs_source[:, [source.index(n) for n in names]].all(axis=1)
+    return out
+
+
+def _meet_turns(out: np.ndarray, observed: np.ndarray, cols: list[int], period: float) -> None:
+    """Shift each missing stretch of the angle columns ``cols`` of ``out`` by whole turns to meet its observed neighbour."""
+    n = out.shape[0]
+    for j in cols:
+        obs = observed[:, j]
+        if obs.all() or not obs.any():
+            continue
+        t = 0
+        while t < n:
+            if obs[t]:
+                t += 1
+                continue
+            start = t
+            while t < n and not obs[t]:
+                t += 1
+            ref, edge = (out[start - 1, j], out[start, j]) if start > 0 else (out[t, j], out[t - 1, j])
+            if np.isfinite(ref) and np.isfinite(edge):
+                out[start:t, j] += period * np.round((ref - edge) / period)
