@@ -609,7 +609,7 @@ def skeleton_difference(a: Skeleton, b: Skeleton) -> str | None:
     """
     close = lambda x, y: all(math.isclose(p, q, rel_tol=1e-6, abs_tol=1e-9) for p, q in zip(x, y))  # noqa: E731
     if a.kind != b.kind:
-        return f"one is an {a.kind.upper()} skeleton, the other a {b.kind.upper()} one"
+        return f"the skeletons are of different kinds ({a.kind.upper()} here, {b.kind.upper()} there)"
     if a.is_bvh:
         return _bvh_difference(a, b, close)
     if a.units.angle != b.units.angle or not close((a.units.length, a.units.mass), (b.units.length, b.units.mass)):
