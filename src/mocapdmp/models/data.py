@@ -131,7 +131,8 @@ def model_values(motion: Motion, channels: Sequence[str], coding: RotationCoding
             f"motion {motion.name!r} lacks {len(missing)} of the {len(channels)} modelled channels "
             f"(e.g. {', '.join(missing[:4])}): is it on the model's skeleton?"
         )
-    values = motion.select(channels).values
+    # in the order asked for (select keeps skeleton order: --root learned puts the root's height last)
+    values = motion.values[:, [motion.channels.index(c) for c in channels]]
     rot = np.array([c.split(".", 1)[1].lower() in ("rx", "ry", "rz") for c in channels])
     out = values.copy()
     if rot.any():
