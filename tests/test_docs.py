@@ -1,9 +1,10 @@
-"""Every command shown in README.md and docs/guide.md runs as written, in order, on the shared CMU data.
+"""Every command shown in README.md and docs/guide.md runs as written, in order, on the shared CMU and Bandai data.
 
 Each document's ``bash`` and ``python`` blocks run one after another in one
 working folder (what a block writes, the next one reads), where ``cmu35``
-is the shared subject-35 folder and ``mocapdmp fetch-cmu`` downloads from a
-local mirror of it (``MOCAPDMP_CMU_URL``). The two set-up commands of the
+is the shared subject-35 folder, ``bandai1`` the shared Bandai-Namco BVH
+folder, and ``mocapdmp fetch-cmu`` downloads from a local mirror of the
+CMU one (``MOCAPDMP_CMU_URL``). The two set-up commands of the
 README (``pip install ...``) are CI's own job and are not rerun here.
 """
 
@@ -58,6 +59,18 @@ def test_the_documents_have_commands():
         assert any("mocapdmp train" in code for _, _, code in found), doc
 
 
+def test_the_guide_shows_bvh_data_with_its_attribution():
+    guide = (ROOT / "docs" / "guide.md").read_text()
+    code = "".join(c for _, _, c in blocks(ROOT / "docs" / "guide.md"))
+    assert "## Your own BVH data" in guide
+    for command in ("mocapdmp import-bvh bandai1/", "--out bandai-walk-to-run.bvh", "--missing right-leg"):
+        assert command in code
+    attribution = "Bandai-Namco-Research-Motiondataset, Bandai Namco Research Inc., CC BY-NC 4.0"
+    for doc in ("README.md", "docs/guide.md", "docs/bvh.md", "docs/benchmarks.md"):
+        assert attribution in " ".join((ROOT / doc).read_text().split()), doc
+    assert "mocapdmp import-bvh" in "".join(c for _, _, c in blocks(ROOT / "README.md"))
+
+
 @pytest.fixture()
 def mirror(cmu35):
     """A local HTTP server with the CMU database's layout: /subjects/35/35.asf and 35_01.amc (the published files)."""
@@ -81,8 +94,9 @@ def mirror(cmu35):
 
 
 @pytest.mark.parametrize("doc", DOCUMENTS)
-def test_every_command_runs(doc, cmu35, mirror, tmp_path):
+def test_every_command_runs(doc, cmu35, bandai1, mirror, tmp_path):
     (tmp_path / "cmu35").symlink_to(cmu35)
+    (tmp_path / "bandai1").symlink_to(bandai1)
     env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120"}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     for line, language, code in blocks(ROOT / doc):

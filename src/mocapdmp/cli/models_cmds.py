@@ -288,7 +288,8 @@ def reconstruct_cmd(
 
         table = Table("channel", "RMSE", "unit", title=f"{motion.name}: error over the missing part")
         for c, v in result.rmse.items():
-            table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else "skeleton length units")
+            length = motion.skeleton.units.length_name or "skeleton length units"
+            table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else length)
         out.print(table)
         if result.mean_rmse_deg is not None:
             out.print(f"RMS error over all missing angles: {result.mean_rmse_deg:.3f} degrees")
