@@ -30,6 +30,9 @@ FILE_COMMANDS = {
     "info --json": ["info", "{tmp}/d.h5", "--json"],
     "export-amc": ["export-amc", "{tmp}/d.h5", "--out", "{tmp}/o.amc", "--asf-out", "{tmp}/o.asf"],
     "export-bvh --from-amc": ["export-bvh", "--from-amc", "{tiny_amc}", "--asf", "{tiny_asf}", "--fps", "30", "--out", "{tmp}/o.bvh"],
+    "import-bvh": ["import-bvh", "{conventions}", "--out", "{tmp}/b.h5"],
+    "info, BVH": ["info", "{tmp}/b.h5"],
+    "export-bvh, BVH": ["export-bvh", "{tmp}/b.h5", "--out", "{tmp}/b.bvh"],
 }
 HEAVY = ("torch", "matplotlib", "scipy.signal", "scipy.interpolate", "scipy.stats")
 
@@ -50,7 +53,7 @@ def test_file_commands_import_no_torch_matplotlib_or_scipy_signal(tmp_path):
     """Issue 15: commands that only read and write files start without the model stack."""
     from .helpers import DATA
 
-    values = {"tiny_amc": DATA / "tiny.amc", "tiny_asf": DATA / "tiny.asf", "tmp": tmp_path}
+    values = {"tiny_amc": DATA / "tiny.amc", "tiny_asf": DATA / "tiny.asf", "conventions": DATA / "conventions.bvh", "tmp": tmp_path}
     for name, args in FILE_COMMANDS.items():
         argv = [a.format(**values) for a in args]
         proc = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True)

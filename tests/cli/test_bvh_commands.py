@@ -135,3 +135,12 @@ def test_render_highlights_a_group_on_bvh(dataset, tmp_path):
     r = run("render", f"{dataset}:walk_active_001", "--highlight", "RightUpLeg", "--out", tmp_path / "s.png")
     assert r.exit_code == 2 or r.exit_code == 1
     assert "UpperLeg_R" in r.stderr
+
+
+def test_plots_of_a_bvh_model(model, bandai1, tmp_path):
+    walk = bandai1 / "walk_happy_002.bvh"
+    for kind in ("joints", "reconstruction", "rmse", "forcing", "latent"):
+        r = run("plot", kind, model, walk, "--label", "walk", "--out", tmp_path / f"{kind}.png")
+        assert r.exit_code == 0, (kind, r.stderr)
+    r = run("plot", "joints", model, walk, "--label", "walk", "--channel", "UpperLeg_R.vx", "--out", tmp_path / "x.png")
+    assert r.exit_code == 1 and "LowerLeg_R.ry" in r.stderr  # the valid channels are the skeleton's

@@ -61,17 +61,21 @@ class PlotRequest:
                 return m
         raise UnknownNameError("motion", self.motion, [m.name for m in self.motions])
 
-    def pick_channel(self, default: str | None = None) -> str:
-        """The channel asked for, or ``default`` (a knee: ``rtibia.rx`` on CMU), among the model's skeleton channels."""
+    def pick_channel(self, default: str | None = None, motion: Motion | None = None) -> str:
+        """The channel asked for, or ``default`` (a knee: ``rtibia.rx`` on CMU, see :func:`_knee`), among the model's skeleton channels."""
         channels = self.model.source_channels
-        channel = self.channel or default or _knee(self.model)
+        channel = self.channel or default or _knee(self.model, motion)
         if channel not in channels:
             raise UnknownNameError("modelled channel", channel, channels)
         return channel
 
 
-def _knee(model: Model) -> str:
-    """The default channel of the joints and reconstruction figures: the right knee's first angle, else the first channel."""
+def _knee(model: Model, motion: Motion | None = None) -> str:
+    """The default channel of the joints and reconstruction figures: the right knee's angle, else the first channel.
+
+    ``rtibia.rx`` on CMU; on other skeletons the knee joint's (the top of
+    ``right-foreleg``) angle that moves most in ``motion`` (or its first).
+    """
     channels = model.source_channels
     if "rtibia.rx" in channels:
         return "rtibia.rx"
@@ -79,7 +83,12 @@ def _knee(model: Model) -> str:
         knee = group_joints("right-foreleg", model.skeleton)
     except UnknownNameError:
         knee = ()
-    return next((c for c in channels if knee and c.rsplit(".", 1)[0] == knee[0] and is_rotation(c)), channels[0])
+    angles = [c for c in channels if knee and c.rsplit(".", 1)[0] == knee[0] and is_rotation(c)]
+    if not angles:
+        return channels[0]
+    if motion is not None and all(c in motion.channels for c in angles):
+        return max(angles, key=lambda c: float(np.nanstd(motion.column(c))))
+    return angles[0]
 
 
 def _loss(req: PlotRequest):  # type: ignore[no-untyped-def]
@@ -103,7 +112,7 @@ def _rmse(req: PlotRequest):  # type: ignore[no-untyped-def]
 def _joints(req: PlotRequest):  # type: ignore[no-untyped-def]
     m = req.pick()
     rep = req.model.reproduce(m)
-    channel = req.pick_channel()
+    channel = req.pick_channel(motion=m)
     j = rep.channels.index(channel)
     fig = new_figure()
     plot_joints(fig.subplots(), rep.fps, rep.truth[:, j], rep.generated[:, j], channel,
@@ -175,7 +184,7 @@ def _reconstruction(req: PlotRequest):  # type: ignore[no-untyped-def]
     from .reconstruct import reconstruct
 
     m = req.pick()
-    channel = req.pick_channel()
+    channel = req.pick_channel(motion=m)
     missing = req.missing or (channel.split(".")[0],)
     chans = resolve_channels(list(missing), m.skeleton, among=m.channels)
     if channel not in chans:
