@@ -208,10 +208,11 @@ def reconstruct_to_file(
     name: str | None = None,
     **kwargs: Any,
 ) -> ReconstructResult:
-    """:func:`reconstruct` and write the complete motion (AMC or dataset file); nothing is written on error."""
-    from .outputs import check_motion_output, write_motion_output
+    """:func:`reconstruct` and write the complete motion (AMC, BVH or dataset file); nothing is written on error."""
+    from .outputs import check_motion_output, check_output_format, write_motion_output
 
     path = check_motion_output(out)
+    check_output_format(path, motion)
     result = reconstruct(model, motion, **kwargs)
     m = result.motion.replace(name=name or f"{motion.name}-reconstructed")
     written = write_motion_output(m, path, force=force)
