@@ -9,6 +9,7 @@ import typer
 
 from ._common import command, say
 from .app import ForceOption, app
+from .models_cmds import ContactsOption, contacts_on
 
 
 @app.command("demo")
@@ -23,6 +24,7 @@ def demo_cmd(
     ] = None,
     steps: Annotated[int, typer.Option("--steps", min=1, help="Training steps.")] = 1500,
     quick: Annotated[bool, typer.Option("--quick", help="Animate only the first 30 frames.")] = False,
+    contacts: ContactsOption = "on",
     force: ForceOption = False,
 ) -> None:
     """The whole pipeline on an embedded default (no download): import, train, evaluate, reconstruct,
@@ -33,7 +35,7 @@ def demo_cmd(
     from ._common import err, out
 
     report = run_demo(out_dir, cmu=cmu, asf=asf, fps=fps, labels=labels or (), steps=steps, force=force, quick=quick,
-                      progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
+                      contacts=contacts_on(contacts), progress=lambda msg: err.print(f"[dim]{msg}[/]"))  # fmt: skip
     table = Table("step", "what", "s", title=f"mocapdmp demo: {report.source}")
     for title, detail, secs in report.steps:
         table.add_row(title, detail, f"{secs:.1f}")

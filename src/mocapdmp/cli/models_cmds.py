@@ -19,6 +19,37 @@ FpsInOption = Annotated[
 ]
 
 
+ContactsOption = Annotated[
+    str,
+    typer.Option("--contacts", help="on: keep the feet on the floor (no frame below it, planted feet locked by leg IK); "
+                 "off: the model's output as it is.", metavar="on|off"),
+]  # fmt: skip
+
+
+def contacts_on(value: str) -> bool:
+    """``--contacts on|off`` to a bool (a usage error for anything else)."""
+    if value not in ("on", "off"):
+        raise typer.BadParameter(f"--contacts {value!r}: expected on or off")
+    return value == "on"
+
+
+def show_physics(report) -> None:  # type: ignore[no-untyped-def]
+    """One line per measured motion: the output, the raw decoding and the training data."""
+    if report is None or report.output is None:
+        return
+    rows = [("written", report.output)]
+    if report.raw is not report.output:
+        rows.append(("before the correction", report.raw))
+    rows += [(f"training {k} (mean)", v) for k, v in report.training.items()]
+    for what, p in rows:
+        skate = "-" if p.skating != p.skating else f"{p.skating:.2f} m/s"
+        out.print(
+            f"{what}: lowest foot {p.lowest_mm:.1f} mm ({p.frames_below} frames > 5 mm below the floor), "
+            f"float {p.float_mm:.1f} mm, foot skating {skate}, root speed {p.root_speed:.2f} m/s",
+            markup=False,
+        )
+
+
 def split_names(values: list[str] | None) -> tuple[str, ...]:
     """``--motions a,b --motions c`` to ``(a, b, c)``."""
     out_names: list[str] = []
@@ -75,6 +106,10 @@ def evaluate_cmd(
     label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
     goal: Annotated[str, typer.Option("--goal", help="Goal of each rollout: own (the motion's) or stored.")] = "own",
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
+    physics: Annotated[
+        bool, typer.Option("--physics", help="Also measure feet and floor: penetration, float, foot skating and root "
+                           "speed of each motion and of the model's rollout of it (raw and corrected).")
+    ] = False,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
@@ -84,7 +119,7 @@ def evaluate_cmd(
 
     model = load_model(model_path)
     motions = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motion))
-    result = evaluate(model, motions, goal=goal)
+    result = evaluate(model, motions, goal=goal, physics=physics)
     if json_out:
         print_json(result.to_json())
         return
@@ -103,6 +138,15 @@ def evaluate_cmd(
                 t.add_row(c, f"{v:.3f}")
             out.print(t)
     out.print(f"mean RMSE over motions: {result.mean_rmse_deg:.3f} degrees")
+    if result.physics:
+        t = Table("motion", "what", "lowest foot (mm)", "frames > 5 mm below", "float (mm)", "foot skating (m/s)",
+                  "root speed (m/s)", title="feet and floor: each motion, the model's rollout raw and corrected")  # fmt: skip
+        for p in result.physics:
+            for what, x in (("source", p.source), ("rollout, raw", p.raw), ("rollout, corrected", p.corrected)):
+                skate = "-" if x.skating != x.skating else f"{x.skating:.3f}"
+                t.add_row(p.name if what == "source" else "", what, f"{x.lowest_mm:.1f}", str(x.frames_below),
+                          f"{x.float_mm:.1f}", skate, f"{x.root_speed:.2f}")  # fmt: skip
+        out.print(t)
 
 
 def parse_goal(items: list[str] | None) -> dict[str, float]:
@@ -140,6 +184,8 @@ def generate_cmd(
     fps: Annotated[
         Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of an AMC file given to --start-from or --goal-from.", metavar="FPS")
     ] = None,
+    contacts: ContactsOption = "on",
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object (with the output's physics).")] = False,
     force: ForceOption = False,
 ) -> None:
     """Generate a complete motion from a model: retimed, from another start, towards a goal pose."""
@@ -147,11 +193,16 @@ def generate_cmd(
 
     if tau is not None and tau <= 0:
         raise typer.BadParameter(f"--tau must be positive, got {tau}")
+    on = contacts_on(contacts)
     model = load_model(model_path)
     result = generate_to_file(
         model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, start_from=start_from,
-        goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, force=force,
+        goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, contacts=on, force=force,
     )  # fmt: skip
+    if json_out:
+        print_json(result.to_json())
+        return
+    show_notes(result.notes)
     m = result.motion
     out.print(f"generated {m.name}: {m.n_frames} frames at {m.fps:g} fps ({m.label})")
     if result.start:
@@ -162,6 +213,7 @@ def generate_cmd(
             f"goal pose on {len(g.channels)} channels: the decoded goal is {g.residual_deg:.3f} degrees (RMS) from it; "
             f"the movement's own goal was {g.unmodified_residual_deg:.3f}"
         )
+    show_physics(result.physics)
     out.print(f"wrote {result.path}")
 
 
@@ -178,6 +230,8 @@ def interpolate_cmd(
     eta: Annotated[Optional[float], typer.Option("--eta", help="A fixed blend instead (0.5: half walk, half run).")] = None,
     reverse: Annotated[bool, typer.Option("--reverse", help="Swap --from and --to.")] = False,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the motion.")] = None,
+    contacts: ContactsOption = "on",
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object (with the output's physics).")] = False,
     force: ForceOption = False,
 ) -> None:
     """A transition from one movement to another, or a fixed blend.
@@ -187,14 +241,20 @@ def interpolate_cmd(
     """
     from ..services import interpolate_to_file, load_model
 
+    on = contacts_on(contacts)
     model = load_model(model_path)
     r = interpolate_to_file(
         model, out_path, from_label=from_label, to_label=to_label, center=center, steepness=steepness,
-        frames=frames, eta=eta, reverse=reverse, name=name, force=force,
+        frames=frames, eta=eta, reverse=reverse, name=name, contacts=on, force=force,
     )  # fmt: skip
+    if json_out:
+        print_json(r.to_json())
+        return
+    show_notes(r.notes)
     half = int(np_argmax_half(r.eta))
     what = f"fixed blend eta {r.eta[0]:g}" if eta is not None else f"eta crosses 0.5 at frame {half}"
     out.print(f"{r.from_label} to {r.to_label}: {r.motion.n_frames} frames at {r.motion.fps:g} fps, {what}")
+    show_physics(r.physics)
     out.print(f"wrote {r.path}")
 
 
@@ -253,18 +313,23 @@ def reconstruct_cmd(
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
+    contacts: ContactsOption = "on",
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     force: ForceOption = False,
 ) -> None:
-    """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known."""
+    """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known.
+
+    With --contacts on a filled leg keeps its foot on the floor (IK on the filled channels only; observed values are never changed).
+    """
     from ..services import load_model, load_motion
     from ..services.reconstruct import reconstruct_to_file
 
+    on = contacts_on(contacts)
     model = load_model(model_path)
     motion = load_motion(input_path, asf=asf, fps=fps, label=label)
     result = reconstruct_to_file(
         model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=frames, method=method,
-        options=split_pairs(option or [], option="--option"),
+        options=split_pairs(option or [], option="--option"), contacts=on,
     )  # fmt: skip
     if json_out:
         print_json(result.to_json())

@@ -28,6 +28,7 @@ from ..dmp import DiscreteDMP, RhythmicDMP, dmp_from_state, dmp_state
 from ..dmp.fit import derivatives
 from .config import TrainConfig
 from .data import DEFAULT_LABEL, TrainingData, model_values
+from .physics import Grounding
 from .rootmotion import DERIVED, heading, integrate
 
 if TYPE_CHECKING:
@@ -98,6 +99,8 @@ class Model(ABC):
     history: dict[str, np.ndarray] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
     training_frames: np.ndarray | None = field(default=None, repr=False)
+    grounding: Grounding | None = field(default=None, repr=False)
+    """The floor, the feet and the travel DMPs (:mod:`.physics`); None for a model trained without them."""
 
     # --- the space the DMPs live in -----------------------------------------
     @abstractmethod
@@ -174,11 +177,12 @@ class Model(ABC):
         params = self.extra_params()
         if self.training_frames is not None:
             params["training_frames"] = np.asarray(self.training_frames)
-        return Checkpoint(
+        checkpoint = Checkpoint(
             kind=self.kind, config=self.config.to_json(), skeleton=self.skeleton, channels=self.channels,
             fill_channels=self.fill_channels, fps=self.fps, params=params,
             movements=tuple(movements), normaliser=self.extra_normaliser(), history=dict(self.history),
         )  # fmt: skip
+        return checkpoint if self.grounding is None else self.grounding.into(checkpoint)
 
     @classmethod
     def from_checkpoint(cls, checkpoint: Checkpoint) -> Model:
@@ -194,7 +198,9 @@ class Model(ABC):
             fps=float(checkpoint.fps), movements=movements, history=dict(checkpoint.history),
             training_frames=checkpoint.params.get("training_frames"),
         )  # fmt: skip
-        return cls._restore(checkpoint, base)
+        model = cls._restore(checkpoint, base)
+        model.grounding = Grounding.from_checkpoint(checkpoint)
+        return model
 
     # --- movements ----------------------------------------------------------------
     @property
@@ -254,11 +260,24 @@ class Model(ABC):
         """Generated values of the modelled channels, shape (T, C); see :meth:`rollout_latent`."""
         return self.decode(self.rollout_latent(label, **kwargs))
 
-    def generate(self, label: str | None = None, *, name: str | None = None, **kwargs: Any) -> Motion:
-        """A complete generated motion (every skeleton channel) of movement ``label``; see :meth:`rollout_latent`."""
-        mv = self.movement(label)
-        values = self.generate_values(mv.label, **kwargs)
-        return self.complete(values, mv.label, name=name or f"{mv.label}-generated", fps=mv.fps)
+    def generate(
+        self,
+        label: str | None = None,
+        *,
+        name: str | None = None,
+        contacts: bool = True,
+        travel_start: tuple[np.ndarray, np.ndarray] | None = None,
+        **kwargs: Any,
+    ) -> Motion:
+        """A complete generated motion (every skeleton channel) of movement ``label``; see :meth:`rollout_latent`.
+
+        Where the model learned the root's travel it travels, and with
+        ``contacts`` its feet are kept on the floor (:func:`mocapdmp.models.physics.finish`);
+        ``travel_start`` is a start state of the travel DMP (:func:`mocapdmp.models.physics.travel_start`).
+        """
+        from .physics import finish_generated
+
+        return finish_generated(self, label, name=name, contacts=contacts, travel_start=travel_start, **kwargs).motion
 
     def complete(
         self, values: np.ndarray, label: str | None, *, name: str, fps: float, fill: np.ndarray | None = None

@@ -67,8 +67,9 @@ class TrainConfig:
                                         section="data", metavar="STD")  # fmt: skip
     resample: int | None = setting(None, "Frames per demonstration (default: each label's median length).",
                                    section="data", metavar="FRAMES", min=4)  # fmt: skip
-    root: str = setting("in-place", "Root: in-place (height and rotation from the data, no travel) or learned "
-                        "(height, body-frame speeds and yaw rate modelled, integrated on output).",
+    root: str = setting("learned", "Root: learned (its height, body-frame speeds and yaw rate get a DMP per "
+                        "movement beside the joints', integrated into travel on output) or in-place (the mean "
+                        "height and heading of the data: a walk on the spot, for game-style loops).",
                         section="data", choices=("in-place", "learned"))  # fmt: skip
     # DMP
     n_bases: int = setting(40, "Basis functions per DMP.", section="dmp", key="basis", cli="--basis", metavar="N", min=1)

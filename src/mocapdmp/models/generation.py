@@ -120,7 +120,13 @@ def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Blend:
-    """A transition between two movements, in the model's DMP space."""
+    """A transition between two movements, in the model's DMP space.
+
+    ``travel`` (T, 4) is the root's travel features blended with the same
+    ``eta`` (None without learned travel), ``time_scale`` (T,) the blend's
+    temporal scaling relative to the movements' own speeds (speeds are
+    divided by it).
+    """
 
     z: np.ndarray
     eta: np.ndarray
@@ -128,6 +134,54 @@ class Blend:
     fps: float
     from_label: str
     to_label: str
+    travel: np.ndarray | None = None
+    time_scale: np.ndarray | None = None
+
+
+def _goal(dmp: DiscreteDMP | RhythmicDMP) -> np.ndarray:
+    return dmp.anchor_ if isinstance(dmp, RhythmicDMP) else dmp.goal_
+
+
+def blend_dmps(
+    a: DiscreteDMP | RhythmicDMP, b: DiscreteDMP | RhythmicDMP, e: np.ndarray, *, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Two DMPs of one kind rolled out as one, blended by ``e`` (T,): the rollout (T, C) and its time scaling (T,).
+
+    See :func:`blend`. The time scaling is 1 for rhythmic DMPs (each
+    movement at its own cadence, the frequencies blended) and the blended
+    ``tau`` of the time-normalised discrete ones.
+    """
+    frames = e.shape[0]
+    ec = e[:, None]
+    goal = (1 - ec) * _goal(a) + ec * _goal(b)
+    y0 = (1 - e[0]) * a.y0_ + e[0] * b.y0_
+    if isinstance(a, RhythmicDMP):
+        assert isinstance(b, RhythmicDMP)
+        omega = (1 - e) * (2 * np.pi / a.period_) + e * (2 * np.pi / b.period_)
+        phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * dt)])
+        basis = a._basis(phi)
+        w = (1 - e)[:, None, None] * a.weights_ + e[:, None, None] * b.weights_
+        force = np.einsum("tn,tnk->tk", basis, w)
+        taus = 1.0 / omega
+        yd0 = (1 - e[0]) * a.yd0_ + e[0] * b.yd0_
+        scale = np.ones(frames)
+    else:
+        assert isinstance(b, DiscreteDMP)
+        D_out = (frames - 1) * dt
+        forces, tau_l, vel = [], [], []
+        for dmp in (a, b):
+            D = (dmp.n_frames_ - 1) * dmp.dt_
+            tau = D_out / D
+            s = canonical_phase(frames, dt, alpha_s=dmp.alpha_s, tau=tau)
+            forces.append(dmp.forcing(s))
+            tau_l.append(tau)
+            vel.append(dmp.yd0_ / tau)
+        force = (1 - ec) * forces[0] + ec * forces[1]
+        taus = (1 - e) * tau_l[0] + e * tau_l[1]
+        yd0 = (1 - e[0]) * vel[0] + e[0] * vel[1]
+        scale = taus
+    z = rollout_varying(y0, yd0, goal, force, taus, dt=dt, alpha=a.alpha, beta=a.beta_)
+    return z, scale
 
 
 def blend(
@@ -151,7 +205,9 @@ def blend(
     the result can walk on into a run for any number of frames. Discrete
     movements are time-normalised: each DMP is evaluated at the same
     fraction of its own duration, as in the research (which resampled both
-    to 100 frames).
+    to 100 frames). Where the model learned the root's travel, its travel
+    DMPs are blended with the same ``eta``: the speed changes through the
+    transition.
     """
     if len(model.movements) < 2:
         raise ConfigError(f"interpolate needs a model with two movements; this one knows only {', '.join(model.labels)}")
@@ -178,34 +234,11 @@ def blend(
         e = np.full(frames, float(eta))
     else:
         e = eta_schedule(frames, float(frames / 2 if center is None else center), steepness)
-    ec = e[:, None]
-    goal = (1 - ec) * a.goal + ec * b.goal
-    y0 = (1 - e[0]) * a.dmp.y0_ + e[0] * b.dmp.y0_
-    if isinstance(a.dmp, RhythmicDMP):
-        assert isinstance(b.dmp, RhythmicDMP)
-        omega = (1 - e) * (2 * np.pi / a.dmp.period_) + e * (2 * np.pi / b.dmp.period_)
-        phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * dt)])
-        basis = a.dmp._basis(phi)
-        w = (1 - e)[:, None, None] * a.dmp.weights_ + e[:, None, None] * b.dmp.weights_
-        force = np.einsum("tn,tnk->tk", basis, w)
-        taus = 1.0 / omega
-        yd0 = (1 - e[0]) * a.dmp.yd0_ + e[0] * b.dmp.yd0_
-        alpha, beta = a.dmp.alpha, a.dmp.beta_
-    else:
-        assert isinstance(a.dmp, DiscreteDMP) and isinstance(b.dmp, DiscreteDMP)
-        D_out = (frames - 1) * dt
-        forces, tau_l, vel = [], [], []
-        for mv in (a, b):
-            D = (mv.dmp.n_frames_ - 1) * mv.dmp.dt_
-            tau = D_out / D
-            s = canonical_phase(frames, dt, alpha_s=mv.dmp.alpha_s, tau=tau)
-            forces.append(mv.dmp.forcing(s))
-            tau_l.append(tau)
-            vel.append(mv.dmp.yd0_ / tau)
-        force = (1 - ec) * forces[0] + ec * forces[1]
-        taus = (1 - e) * tau_l[0] + e * tau_l[1]
-        yd0 = (1 - e[0]) * vel[0] + e[0] * vel[1]
-        alpha, beta = a.dmp.alpha, a.dmp.beta_
-    z = rollout_varying(y0, yd0, goal, force, taus, dt=dt, alpha=alpha, beta=beta)
-    fill = (1 - ec) * a.fill + ec * b.fill
-    return Blend(z=z, eta=e, fill=fill, fps=1.0 / dt, from_label=a.label, to_label=b.label)
+    z, _ = blend_dmps(a.dmp, b.dmp, e, dt=dt)
+    fill = (1 - e[:, None]) * a.fill + e[:, None] * b.fill
+    travel = scale = None
+    grounding = model.grounding
+    if grounding is not None and a.label in grounding.root and b.label in grounding.root:
+        travel, scale = blend_dmps(grounding.root[a.label], grounding.root[b.label], e, dt=dt)
+    return Blend(z=z, eta=e, fill=fill, fps=1.0 / dt, from_label=a.label, to_label=b.label, travel=travel,
+                 time_scale=scale)  # fmt: skip

@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -60,6 +61,20 @@ class DemoReport:
         return "\n".join(lines) + "\n"
 
 
+def _physics(report: DemoReport, what: str, physics: Any) -> None:
+    """Add a generated motion's feet-and-floor figures (and its training data's) to the report."""
+    if physics is None or physics.output is None:
+        return
+    p = physics.output
+    report.measured[f"{what}: lowest foot above the floor (mm)"] = p.lowest_mm
+    report.measured[f"{what}: frames more than 5 mm below the floor"] = float(p.frames_below)
+    report.measured[f"{what}: foot skating while in contact (m/s)"] = p.skating
+    report.measured[f"{what}: root speed (m/s)"] = p.root_speed
+    for label, ref in physics.training.items():
+        report.measured[f"training {label}s: root speed (m/s)"] = ref.root_speed
+        report.measured[f"training {label}s: foot skating while in contact (m/s)"] = ref.skating
+
+
 def run_demo(
     out: str | PathLike[str],
     *,
@@ -70,11 +85,13 @@ def run_demo(
     steps: int = 1500,
     force: bool = False,
     quick: bool = False,
+    contacts: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> DemoReport:
     """Run the demo pipeline into folder ``out`` (see the module docstring).
 
-    ``quick`` animates only the first 30 frames (for smoke tests).
+    ``quick`` animates only the first 30 frames (for smoke tests);
+    ``contacts`` keeps the generated feet on the floor (``--contacts``).
     """
     from .dataset import export_amc, import_amc
     from .figures import PLOTS, PlotRequest, plot_to_file, render_to_file
@@ -160,19 +177,23 @@ def run_demo(
     target = next(m for m in data.motions if m.label == first_label)
     n = target.n_frames
     rec = reconstruct_to_file(model, target, keep(root / "reconstructed.amc"), force=True,
-                              missing=["right-leg"], frames=(n // 2, n))  # fmt: skip
+                              missing=["right-leg"], frames=(n // 2, n), contacts=contacts)  # fmt: skip
     report.measured[f"right leg reconstruction RMSE, {target.name} second half (degrees)"] = float(rec.mean_rmse_deg or 0)
     step("reconstruct", f"the right leg of {target.name} removed in frames {n // 2}:{n} and filled ({rec.method})", t0)
 
     # 6. generate and interpolate, export AMC and BVH
     t0 = time.perf_counter()
-    gen = generate_to_file(model, keep(root / f"{first_label}-generated.amc"), label=first_label, cycles=4, force=True)
+    gen = generate_to_file(model, keep(root / f"{first_label}-generated.amc"), label=first_label, cycles=4,
+                           contacts=contacts, force=True)  # fmt: skip
+    _physics(report, f"generated {first_label}", gen.physics)
+    report.notes.extend(n for n in gen.notes if n not in report.notes)
     keep(export_bvh(gen.motion, root / f"{first_label}-generated.bvh", scale="metres", force=True).path)
     blended = None
     if len(labels_found) >= 2:
         to_label = "run" if "run" in labels_found and first_label != "run" else [x for x in labels_found if x != first_label][0]
         blended = interpolate_to_file(model, keep(root / f"{first_label}-to-{to_label}.amc"), from_label=first_label,
-                                      to_label=to_label, center=75, frames=150, force=True)  # fmt: skip
+                                      to_label=to_label, center=75, frames=150, contacts=contacts, force=True)  # fmt: skip
+        _physics(report, f"{first_label} to {to_label}", blended.physics)
         keep(export_bvh(blended.motion, root / f"{first_label}-to-{to_label}.bvh", scale="metres", force=True).path)
         x = blended.motion.select([c for c in model.channels if is_rotation(c)]).values
         report.measured["transition: largest frame-to-frame jump (degrees)"] = float(np.abs(np.diff(x, axis=0)).max())
@@ -186,8 +207,10 @@ def run_demo(
 
     # 7. figures and a render
     t0 = time.perf_counter()
+    # the figures show what was exported: this blend, this reconstruction (the right leg in the second half)
     request = PlotRequest(model=model, model_name="model.h5", motions=data.motions, motion=target.name,
-                          blend=None if blended is None else blended.blend)  # fmt: skip
+                          blend=None if blended is None else blended.blend, missing=("right-leg",),
+                          contacts=contacts)  # fmt: skip
     for kind in PLOTS:
         if kind == "interpolation" and len(labels_found) < 2:
             continue

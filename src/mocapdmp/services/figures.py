@@ -49,6 +49,8 @@ class PlotRequest:
     missing: tuple[str, ...] = ()
     blend: Blend | None = None
     """A transition already made (the interpolation figure then draws it instead of blending anew)."""
+    contacts: bool = True
+    """The reconstruction figure: keep a filled leg's foot on the floor, as ``reconstruct`` does."""
 
     def pick(self) -> Motion:
         if not self.motions:
@@ -166,7 +168,7 @@ def _reconstruction(req: PlotRequest):  # type: ignore[no-untyped-def]
     if channel not in chans:
         chans = (*chans, channel)
     n = m.n_frames
-    r = reconstruct(req.model, m, missing=chans, frames=(n // 2, n))
+    r = reconstruct(req.model, m, missing=chans, frames=(n // 2, n), contacts=req.contacts)
     j = m.channels.index(channel)
     miss = np.zeros(n, dtype=bool)
     miss[n // 2 :] = True

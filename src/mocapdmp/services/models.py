@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from ..core.dataset import Dataset
-from ..core.errors import ConfigError
+from ..core.contacts import Physics, measure
+from ..core.errors import ConfigError, DataError
 from ..core.motion import Motion
 from ..core.progress import Progress
 from ..io import read_checkpoint, write_checkpoint
@@ -20,6 +21,7 @@ from ..io.atomic import check_writable, deferred_interrupts
 from ..core.skeleton import is_rotation
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
 from ..models.generation import Blend, GoalSolution, State, blend, last_pose, solve_goal, start_state
+from ..models.physics import PhysicsReport
 
 
 @dataclass(frozen=True)
@@ -59,12 +61,20 @@ def train(
     Model
         With ``notes`` on how the data was prepared (resampling).
     """
+    from ..models.physics import learn_grounding
+    from ..models.rootmotion import DERIVED
+
     motions = data.motions if isinstance(data, Dataset) else tuple(data)
     if resume is not None:
         config = config.replace(channels=resume.channels) if not config.channels else config
-    prepared = prepare(motions, config)
+    # the root's travel gets DMPs of its own (models.physics), not channels of the model, unless a model
+    # trained with them as channels is resumed
+    legacy = resume is not None and DERIVED[0] in resume.channels
+    prepared = prepare(motions, config if legacy else config.replace(root="in-place"))
     model = model_class(config.model).train(prepared, config, progress, resume)
-    model.notes = prepared.notes
+    grounding, notes = learn_grounding(motions, prepared, model, config if not legacy else config.replace(root="in-place"))
+    model.grounding = grounding
+    model.notes = prepared.notes + notes
     model.training_frames = prepared.frames  # for the reconstruction baselines (nearest, pca, mean)
     return model
 
@@ -132,12 +142,34 @@ class MotionScore:
 
 
 @dataclass(frozen=True)
+class MotionPhysics:
+    """A motion's physics beside the model's free rollout of it, raw and with the contact correction."""
+
+    name: str
+    label: str
+    source: Physics
+    raw: Physics
+    corrected: Physics
+
+    def to_json(self) -> dict[str, Any]:
+        return {"label": self.label, "source": self.source.to_json(), "raw": self.raw.to_json(),
+                "corrected": self.corrected.to_json()}  # fmt: skip
+
+
+@dataclass(frozen=True)
 class Evaluation:
     motions: tuple[MotionScore, ...]
     mean_rmse_deg: float
     notes: tuple[str, ...] = ()
+    physics: tuple[MotionPhysics, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
+        out = self._scores_json()
+        if self.physics:
+            out["physics"] = {p.name: p.to_json() for p in self.physics}
+        return out
+
+    def _scores_json(self) -> dict[str, Any]:
         return {
             "motions": {
                 s.name: {
@@ -168,10 +200,13 @@ def per_channel_rmse(truth: np.ndarray, generated: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean((np.asarray(truth) - np.asarray(generated)) ** 2, axis=0))
 
 
-def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> Evaluation:
+def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own", physics: bool = False) -> Evaluation:
     """Free-rollout RMSE per channel (degrees) for each motion, the mean over channels and the max.
 
-    The overall ``mean_rmse_deg`` is the mean of the motions' means.
+    The overall ``mean_rmse_deg`` is the mean of the motions' means. With
+    ``physics``, each motion's penetration, float, foot skating and root
+    speed beside those of the model's rollout of it, raw and corrected
+    (:func:`rollout_physics`; needs a model that knows its floor).
     """
     if not motions:
         raise ConfigError("no motions to evaluate")
@@ -190,30 +225,80 @@ def evaluate(model: Model, motions: Sequence[Motion], *, goal: str = "own") -> E
                 mean_rmse_deg=float(values.mean()), max_rmse_deg=float(values.max()), rmse_other=others,
             )  # fmt: skip
         )
+    measured = tuple(rollout_physics(model, m, goal=goal) for m in motions) if physics else ()
     return Evaluation(
-        motions=tuple(scores), mean_rmse_deg=float(np.mean([s.mean_rmse_deg for s in scores])), notes=tuple(notes)
-    )
+        motions=tuple(scores), mean_rmse_deg=float(np.mean([s.mean_rmse_deg for s in scores])), notes=tuple(notes),
+        physics=measured,
+    )  # fmt: skip
+
+
+def rollout_physics(model: Model, motion: Motion, *, goal: str = "own") -> MotionPhysics:
+    """The physics of ``motion`` and of the model's free rollout of it (from its first state, to its goal).
+
+    The rollout gets the motion's travel too (its travel DMP from the
+    motion's first travel state), then the contact correction.
+    """
+    from ..models.physics import finish, travel, travel_start
+
+    grounding = model.grounding
+    if grounding is None or grounding.ground is None:
+        why = grounding.reason if grounding is not None and grounding.reason else "the model knows no floor (train it again)"
+        raise DataError(f"--physics: {why}")
+    rep = model.reproduce(motion, goal=goal)
+    mv = model.movement(rep.label)
+    at_rate = motion.at_fps(mv.fps)
+    decoded = model.complete(rep.generated, rep.label, name=f"{motion.name}-rollout", fps=mv.fps)
+    feats = scale = None
+    if rep.label in grounding.root:
+        own = travel(at_rate)
+        end = (own.mean(axis=0) if mv.rhythmic else own[-1]) if goal == "own" else None
+        feats, scale = grounding.travel_rollout(rep.label, frames=at_rate.n_frames, start=travel_start(at_rate, mv.dt),
+                                                goal=end)  # fmt: skip
+    fin = finish(model, decoded, travel_features=feats, time_scale=1.0 if scale is None else scale)
+    g = grounding.ground
+    return MotionPhysics(name=motion.name, label=rep.label, source=measure(motion, g), raw=measure(fin.raw, g),
+                         corrected=measure(fin.motion, g))  # fmt: skip
 
 
 @dataclass(frozen=True)
 class GenerateResult:
-    """A generated motion, where it was written, and the goal solver's report (if a goal was requested)."""
+    """A generated motion, where it was written, the goal solver's report (if a goal was requested) and its physics."""
 
     motion: Motion
     path: Path
     goal: GoalSolution | None = None
     start: str | None = None
+    physics: PhysicsReport | None = None
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        return () if self.physics is None else self.physics.notes
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"motion": self.motion.name, "label": self.motion.label, "frames": self.motion.n_frames,
+                               "fps": self.motion.fps, "out": str(self.path), "start": self.start}  # fmt: skip
+        if self.goal is not None:
+            out["goal"] = {"channels": list(self.goal.channels), "residual_deg": self.goal.residual_deg,
+                           "unmodified_residual_deg": self.goal.unmodified_residual_deg}  # fmt: skip
+        if self.physics is not None:
+            out["physics"] = self.physics.to_json()
+        return out
 
 
-def _start(model: Model, start_from: str | None, *, asf: Any, fps: float | None) -> State | None:
-    """The start state ``--start-from`` names: a movement label, or a motion (file or FILE.h5:MOTION)."""
+def _start(model: Model, start_from: str | None, *, asf: Any, fps: float | None) -> tuple[State | None, State | None]:
+    """The start states ``--start-from`` names (a movement label, or a motion: file or FILE.h5:MOTION): latent, travel."""
     if start_from is None:
-        return None
+        return None, None
+    grounding = model.grounding
     if start_from in model.movements:
-        return start_state(model, start_from)
+        root = grounding.root.get(start_from) if grounding is not None else None
+        return start_state(model, start_from), None if root is None else (root.y0_, root.yd0_)
+    from ..models.physics import travel_start
     from .inputs import load_motion
 
-    return start_state(model, load_motion(start_from, asf=asf, fps=fps))
+    motion = load_motion(start_from, asf=asf, fps=fps)
+    has_travel = grounding is not None and bool(grounding.root)
+    return start_state(model, motion), travel_start(motion.at_fps(model.fps), 1.0 / model.fps) if has_travel else None
 
 
 def _goal_pose(
@@ -244,6 +329,7 @@ def generate_to_file(
     name: str | None = None,
     asf: Any = None,
     fps: float | None = None,
+    contacts: bool = True,
     force: bool = False,
 ) -> GenerateResult:
     """Generate a complete motion and write it (AMC or dataset file).
@@ -255,21 +341,26 @@ def generate_to_file(
     goal_from, goal
         A goal pose in joint space (a motion's last frame, and/or channel values in degrees);
         solved for the latent goal whose decoding matches it best.
+    contacts
+        Keep the feet on the floor (:func:`mocapdmp.models.physics.finish`); off: the decoder's output as it is.
     """
+    from ..models.physics import finish_generated, physics_report
     from .outputs import check_motion_output, write_motion_output
 
     check_motion_output(out)
     mv = model.movement(label)
-    start = _start(model, start_from, asf=asf, fps=fps)
+    start, travel = _start(model, start_from, asf=asf, fps=fps)
     solution = None
     pose = _goal_pose(model, goal_from=goal_from, goal=goal, asf=asf, fps=fps)
     if pose:
         solution = solve_goal(model, mv.label, pose)
-    motion = model.generate(
-        mv.label, frames=frames, tau=tau, cycles=cycles, start=start,
-        goal=None if solution is None else solution.goal, name=name,
+    fin = finish_generated(
+        model, mv.label, frames=frames, tau=tau, cycles=cycles, start=start,
+        goal=None if solution is None else solution.goal, name=name, contacts=contacts, travel_start=travel,
     )  # fmt: skip
-    return GenerateResult(motion=motion, path=write_motion_output(motion, out, force=force), goal=solution, start=start_from)
+    report = physics_report(model, fin, [mv.label])
+    return GenerateResult(motion=fin.motion, path=write_motion_output(fin.motion, out, force=force), goal=solution,
+                          start=start_from, physics=report)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -279,6 +370,21 @@ class InterpolateResult:
     motion: Motion
     path: Path
     blend: Blend
+    physics: PhysicsReport | None = None
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        return () if self.physics is None else self.physics.notes
+
+    def to_json(self) -> dict[str, Any]:
+        above = np.flatnonzero(self.eta >= 0.5)
+        out: dict[str, Any] = {
+            "motion": self.motion.name, "from": self.from_label, "to": self.to_label, "frames": self.motion.n_frames,
+            "fps": self.motion.fps, "out": str(self.path), "eta_half_frame": int(above[0]) if above.size else None,
+        }  # fmt: skip
+        if self.physics is not None:
+            out["physics"] = self.physics.to_json()
+        return out
 
     @property
     def eta(self) -> np.ndarray:
@@ -305,9 +411,14 @@ def interpolate_to_file(
     eta: float | None = None,
     reverse: bool = False,
     name: str | None = None,
+    contacts: bool = True,
     force: bool = False,
 ) -> InterpolateResult:
-    """A transition from one movement to another (or a fixed blend), decoded and written."""
+    """A transition from one movement to another (or a fixed blend), decoded, given its travel, corrected and written.
+
+    The travel's speed is blended with the same ``eta`` as the joints; ``contacts`` as in :func:`generate_to_file`.
+    """
+    from ..models.physics import finish, physics_report
     from .outputs import check_motion_output, write_motion_output
 
     check_motion_output(out)
@@ -316,4 +427,8 @@ def interpolate_to_file(
     b = blend(model, from_label, to_label, frames=frames, center=center, steepness=steepness, eta=eta)
     values = model.decode(b.z)
     motion = model.complete(values, b.from_label, name=name or f"{b.from_label}-to-{b.to_label}", fps=b.fps, fill=b.fill)
-    return InterpolateResult(motion=motion, path=write_motion_output(motion, out, force=force), blend=b)
+    fin = finish(model, motion, travel_features=b.travel, time_scale=1.0 if b.time_scale is None else b.time_scale,
+                 contacts=contacts)  # fmt: skip
+    report = physics_report(model, fin, [b.from_label, b.to_label])
+    return InterpolateResult(motion=fin.motion, path=write_motion_output(fin.motion, out, force=force), blend=b,
+                             physics=report)  # fmt: skip

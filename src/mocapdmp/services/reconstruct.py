@@ -21,6 +21,7 @@ from ..core.errors import ConfigError, DataError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import is_rotation
 from ..models import Model
+from ..models.ground import Correction
 from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
 from ..models.reconstruction.method import model_view
 from ..models.rootmotion import DERIVED
@@ -85,6 +86,7 @@ class ReconstructResult:
     units: dict[str, str]
     notes: tuple[str, ...] = ()
     path: Path | None = None
+    correction: Correction | None = None
 
     @property
     def rmse_deg(self) -> dict[str, float] | None:
@@ -100,6 +102,7 @@ class ReconstructResult:
             "rmse_deg": self.rmse_deg,
             "rmse_length": None if self.rmse is None else {c: v for c, v in self.rmse.items() if self.units[c] == "length"},
             "mean_rmse_deg": self.mean_rmse_deg,
+            "contacts": None if self.correction is None else self.correction.to_json(),
             "out": None if self.path is None else str(self.path),
         }
 
@@ -112,6 +115,7 @@ def reconstruct(
     frames: str | tuple[int, int] | None = None,
     method: str = DEFAULT_METHOD,
     options: Mapping[str, Any] | None = None,
+    contacts: bool = False,
 ) -> ReconstructResult:
     """Fill the missing channels (and any NaN gaps) of ``motion`` with ``model``.
 
@@ -125,6 +129,10 @@ def reconstruct(
         A name of :data:`METHODS`.
     options
         The method's options by name (``{"prior": "5"}``; text or values).
+    contacts
+        Keep the feet of filled legs on the floor (:func:`contact_fix`):
+        off here, so that the methods' fills are measured as they are;
+        :func:`reconstruct_to_file` (the command) turns it on.
     """
     solver = method_class(method).fit(model, options)
     if not motion.skeleton.same_structure(model.skeleton):
@@ -161,6 +169,12 @@ def reconstruct(
             raise DataError(f"method {method} left values unfilled")
     out = view.put_back(filled)
     notes.extend(_fill_unmodelled(model, motion, observed, out))
+    correction = None
+    if contacts and not observed.all():
+        correction, more = contact_fix(model, motion.replace(values=out), observed)
+        notes.extend(more)
+        if correction is not None:
+            out = np.array(correction.motion.values)
 
     units = {c: "deg" if is_rotation(c) else "length" for c in declared}
     rmse = mean = None
@@ -175,7 +189,23 @@ def reconstruct(
     return ReconstructResult(
         motion=motion.replace(values=out, source=None, source_sha256=None), method=method, missing=tuple(declared),
         frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
+        correction=correction,
     )  # fmt: skip
+
+
+def contact_fix(model: Model, filled: Motion, observed: np.ndarray) -> tuple[Correction | None, list[str]]:
+    """Lock the planted feet of filled legs (IK on filled values only; nothing observed changes, the body is not raised).
+
+    Returns the correction (None where the model knows no floor) and notes.
+    """
+    from ..models.ground import correct
+
+    grounding = model.grounding
+    if grounding is None or grounding.ground is None:
+        why = grounding.reason if grounding is not None and grounding.reason else "the model knows no floor (train it again)"
+        return None, [why if why.startswith("contacts are off") else f"contacts are off: {why}"]
+    fixed = correct(filled, grounding.ground, lift=False, editable=~observed)
+    return fixed, list(fixed.notes)
 
 
 def _fill_unmodelled(model: Model, motion: Motion, observed: np.ndarray, out: np.ndarray) -> list[str]:
@@ -201,13 +231,17 @@ def reconstruct_to_file(
     *,
     force: bool = False,
     name: str | None = None,
+    contacts: bool = True,
     **kwargs: Any,
 ) -> ReconstructResult:
-    """:func:`reconstruct` and write the complete motion (AMC or dataset file); nothing is written on error."""
+    """:func:`reconstruct` (with ``contacts`` on by default) and write the complete motion (AMC or dataset file).
+
+    Nothing is written on error.
+    """
     from .outputs import check_motion_output, write_motion_output
 
     path = check_motion_output(out)
-    result = reconstruct(model, motion, **kwargs)
+    result = reconstruct(model, motion, contacts=contacts, **kwargs)
     m = result.motion.replace(name=name or f"{motion.name}-reconstructed")
     written = write_motion_output(m, path, force=force)
     return replace(result, motion=m, path=written)
