@@ -58,6 +58,9 @@ MOTION_FILE_FORMATS[CHECKPOINT_FORMAT] = CHECKPOINT_SCHEMA  # checkpoints may ca
 
 MOVEMENT_ARRAYS = ("weights", "centres", "goal", "y0", "yd0", "fill")
 """Arrays every movement holds (discrete DMPs also ``widths``; ``names`` is optional)."""
+TRAVEL_ARRAYS = ("root.weights", "root.centres", "root.goal", "root.y0", "root.yd0")
+"""Arrays of a movement's optional travel DMP (all or none; a discrete one also ``root.widths``), 4 dimensions."""
+TRAVEL_DIMS = 4
 DMP_TYPES = ("discrete", "rhythmic")
 _NUMERIC = "fiub"
 
@@ -227,6 +230,17 @@ def _read_movement(g: h5py.Group, label: str, p: Path, n_fill: int) -> MovementS
         "weights": (n_bases, n_dims), "centres": (n_bases,), "widths": (n_bases,),
         "goal": (n_dims,), "y0": (n_dims,), "yd0": (n_dims,), "fill": (n_fill,),
     }  # fmt: skip
+    if any(key.startswith("root.") for key in g):
+        travel = (*TRAVEL_ARRAYS, "root.widths") if attrs.get("root.dmp") == "discrete" else TRAVEL_ARRAYS
+        for key in travel:
+            member(g, key, p)
+        w_travel = member(g, "root.weights", p)
+        assert isinstance(w_travel, h5py.Dataset)
+        if w_travel.ndim != 2:
+            raise FileFormatError(f"{w_travel.name} should have shape (n_bases, {TRAVEL_DIMS}), got {w_travel.shape}", path=p)
+        n_travel = w_travel.shape[0]
+        shapes.update({"root.weights": (n_travel, TRAVEL_DIMS), "root.centres": (n_travel,), "root.widths": (n_travel,),
+                       "root.goal": (TRAVEL_DIMS,), "root.y0": (TRAVEL_DIMS,), "root.yd0": (TRAVEL_DIMS,)})  # fmt: skip
     arrays: dict[str, np.ndarray] = {}
     for key in g:
         ds = member(g, key, p)

@@ -3,14 +3,18 @@
 A skeleton with the CMU bone names, hierarchy and dof but its own bone
 lengths and axes, and periodic joint curves made of a few harmonics: the
 left and right limbs in anti-phase, the arms swinging against the legs, a
-run faster and with larger amplitudes than the walk, a little noise, and
-the root travelling forward. Nothing here comes from the CMU database.
+run faster and with larger amplitudes than the walk, and a little noise.
+The root follows from the legs (:func:`plant`): in every frame the lowest
+foot point stands on the floor and does not slide, so the body travels as
+its feet push it, at the speed its stride and cadence give. Nothing here
+comes from the CMU database.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..core.kinematics import forward_kinematics
 from ..core.motion import Motion
 from ..core.skeleton import Bone, Root, Skeleton, Units
 from ..io.asf import make_skeleton
@@ -152,12 +156,46 @@ def demo_motion(skeleton: Skeleton, label: str, take: int, *, fps: float = 30.0,
         values[:, col[name]] = _curve(t, period, (mean, amp, weights, phase), scale, start)
     for name in _CONSTANT:
         values[:, col[name]] = 0.0
-    speed = (55.0 if run else 23.0) * (1 + 0.03 * rng.standard_normal())
-    values[:, col["root.TZ"]] = speed * t
-    values[:, col["root.TY"]] = 16.5 + (0.6 if run else 0.3) * np.sin(4 * np.pi * (t / period + start))
     values[:, col["root.RX"]] = 2.0 * np.sin(2 * np.pi * (t / period + start))
     values[:, col["root.RZ"]] = 1.5 * np.sin(2 * np.pi * (t / period + start) + 1.0)
+    # a little noise, slow enough not to shake the feet: a smoothed random walk per channel
     noisy = [col[c] for c in skeleton.channels if not c.startswith("root.") and c not in _CONSTANT]
-    values[:, noisy] += 0.2 * rng.standard_normal((t.size, len(noisy)))
-    return Motion(values=np.round(values, 4), channels=skeleton.channels, fps=fps, skeleton=skeleton,
-                  name=f"{label}_{take:02d}", label=label)  # fmt: skip
+    kernel = np.hanning(9) / np.hanning(9).sum()
+    jitter = rng.standard_normal((t.size + 8, len(noisy)))
+    values[:, noisy] += 0.6 * np.stack([np.convolve(jitter[:, j], kernel, mode="valid") for j in range(len(noisy))], 1)
+    motion = Motion(values=values, channels=skeleton.channels, fps=fps, skeleton=skeleton, name=f"{label}_{take:02d}",
+                    label=label)  # fmt: skip
+    planted = plant(motion)
+    return planted.replace(values=np.round(planted.values, 4))
+
+
+FEET = ("lfoot", "ltoes", "rfoot", "rtoes")
+CLEARANCE = 0.1
+"""Length units (6 mm) between the floor and the lowest foot point."""
+
+
+def plant(motion: Motion) -> Motion:
+    """The root's height and travel from the legs: the lowest foot point of each frame on the floor, not sliding.
+
+    With the root at the origin, the lowest of the foot points of frame
+    ``t`` is the stance point; the root moves by the opposite of that
+    point's step from ``t`` to ``t + 1`` (so in the world it stays where it
+    is), and its height puts the point :data:`CLEARANCE` above the floor
+    (``y = 0``).
+    """
+    sk = motion.skeleton
+    col = sk.channel_index
+    values = np.array(motion.values)
+    for c in ("root.TX", "root.TY", "root.TZ"):
+        values[:, col[c]] = 0.0
+    pose = forward_kinematics(motion.replace(values=values))
+    pts = pose.positions[:, [pose.names.index(n) for n in FEET]]
+    stance = np.argmin(pts[..., 1], axis=1)
+    frames = np.arange(motion.n_frames)
+    lowest = pts[frames, stance]
+    step = pts[frames[1:], stance[:-1]] - pts[frames[:-1], stance[:-1]]
+    travel = np.concatenate([np.zeros((1, 3)), -np.cumsum(step, axis=0)])
+    values[:, col["root.TX"]] = travel[:, 0]
+    values[:, col["root.TZ"]] = travel[:, 2]
+    values[:, col["root.TY"]] = CLEARANCE - lowest[:, 1]
+    return motion.replace(values=values)
