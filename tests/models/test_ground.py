@@ -103,3 +103,26 @@ def test_cmu_trials_need_no_correction(cmu35):
     # the source's own slow roll of the foot is held still; bones keep their lengths
     assert measure(fixed.motion, ground).skating < 0.02
     np.testing.assert_allclose(fixed.motion.column("root.TX"), walk.column("root.TX"))
+
+
+def test_a_bvh_walk_that_travels_too_fast_gets_its_feet_held(bandai1):
+    """Bandai-Namco (BVH, 3-dof knees): the Hips travel 20% too far, the correction holds the feet, bones keep their lengths."""
+    from mocapdmp.io.bvh import read_bvh
+
+    m = read_bvh(bandai1 / "walk_normal_001.bvh")
+    ground = learn_ground([m])
+    v = np.array(m.values)
+    for c in ("Hips.tx", "Hips.tz"):
+        i = m.channels.index(c)
+        v[:, i] = v[0, i] + 1.2 * (v[:, i] - v[0, i])
+    fast = m.replace(values=v)
+    assert measure(fast, ground).skating > 0.2
+    fixed = correct(fast, ground)
+    after = measure(fixed.motion, ground)
+    assert after.skating < 0.05 and after.frames_below == 0
+    assert after.root_speed == pytest.approx(measure(fast, ground).root_speed, rel=1e-12)
+    a, b = forward_kinematics(fast), forward_kinematics(fixed.motion)
+    for i, p in enumerate(a.parents):
+        if p >= 0:
+            da = np.linalg.norm(a.positions[:, i] - a.positions[:, p], axis=1)
+            np.testing.assert_allclose(np.linalg.norm(b.positions[:, i] - b.positions[:, p], axis=1), da, atol=1e-6)

@@ -32,8 +32,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..core.checkpoint import Checkpoint, MovementState
-from ..core.contacts import Ground, NoFeetError, Physics, learn_ground, measure
-from ..core.errors import DataError
+from ..core.contacts import Ground, NoFeetError, Physics, foot_points, learn_ground, measure
+from ..core.errors import DataError, MocapDmpError
 from ..core.motion import Motion, resample_values
 from ..core.skeleton import travel_channels
 from ..dmp import DiscreteDMP, RhythmicDMP, dmp_from_state, dmp_state
@@ -128,7 +128,7 @@ class Grounding:
                     checkpoint.skeleton, {"floor": checkpoint.params["ground.floor"], "rest": checkpoint.params["ground.rest"]}
                 )
             except NoFeetError as exc:
-                reason = str(exc)
+                reason = f"contacts are off: {exc}"
         root, reference = {}, {}
         for m in checkpoint.movements:
             arrays = {k[len(ROOT_PREFIX) :]: v for k, v in m.arrays.items() if k.startswith(ROOT_PREFIX)}
@@ -144,7 +144,11 @@ class Grounding:
         if ground is None and not root and not reference and not reason:
             return None
         if ground is None and not reason:
-            reason = "the checkpoint holds no floor"
+            try:
+                foot_points(checkpoint.skeleton)
+                reason = "contacts are off: the checkpoint holds no floor"
+            except NoFeetError as exc:
+                reason = f"contacts are off: {exc}"
         return cls(ground=ground, root=root, reference=reference, reason=reason)
 
     # --- rollouts ---------------------------------------------------------------------
@@ -209,7 +213,7 @@ def learn_grounding(
                 demos = np.stack([resample_values(travel(m), n) for m in by_label[lab.label]])
                 cfg = config.replace(scaled=False, period=mv.dmp.period_ if isinstance(mv.dmp, RhythmicDMP) else None)
                 g.root[lab.label] = make_dmp(cfg).fit_demos(demos, lab.dt)
-        except DataError as exc:
+        except MocapDmpError as exc:  # e.g. a skeleton whose root has no translation channels
             g.root = {}
             notes.append(f"the root stays in place: {exc}")
     return g, tuple(notes)
@@ -282,9 +286,7 @@ def finish(
     if not contacts:
         return Finished(motion=motion, raw=raw, notes=tuple(notes))
     if grounding is None or grounding.ground is None:
-        why = grounding.reason if grounding is not None and grounding.reason else (
-            "the model was trained before mocapdmp learned floors (train it again)")
-        notes.append(why if why.startswith("contacts are off") else f"contacts are off: {why}")
+        notes.append(contacts_off(model))
         return Finished(motion=motion, raw=raw, notes=tuple(notes))
     travels = travel_features is not None or _travels(model)
     if not travels:
@@ -320,6 +322,14 @@ def finish_generated(
 
 def _fit_length(features: np.ndarray, n: int) -> np.ndarray:
     return features if features.shape[0] == n else resample_values(features, n)
+
+
+def contacts_off(model: Model) -> str:
+    """Why a model cannot correct contacts (its skeleton has no feet mocapdmp knows, or it predates floors)."""
+    grounding = model.grounding
+    if grounding is not None and grounding.reason:
+        return grounding.reason
+    return "contacts are off: the model was trained before mocapdmp learned floors (train it again)"
 
 
 def _travels(model: Model) -> bool:

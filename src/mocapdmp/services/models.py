@@ -238,12 +238,11 @@ def rollout_physics(model: Model, motion: Motion, *, goal: str = "own") -> Motio
     The rollout gets the motion's travel too (its travel DMP from the
     motion's first travel state), then the contact correction.
     """
-    from ..models.physics import finish, travel, travel_start
+    from ..models.physics import contacts_off, finish, travel, travel_start
 
     grounding = model.grounding
     if grounding is None or grounding.ground is None:
-        why = grounding.reason if grounding is not None and grounding.reason else "the model knows no floor (train it again)"
-        raise DataError(f"--physics: {why}")
+        raise DataError(f"--physics needs the floor: {contacts_off(model)}")
     rep = model.reproduce(motion, goal=goal)
     mv = model.movement(rep.label)
     at_rate = motion.at_fps(mv.fps)

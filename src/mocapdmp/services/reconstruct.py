@@ -200,10 +200,11 @@ def contact_fix(model: Model, filled: Motion, observed: np.ndarray) -> tuple[Cor
     """
     from ..models.ground import correct
 
+    from ..models.physics import contacts_off
+
     grounding = model.grounding
     if grounding is None or grounding.ground is None:
-        why = grounding.reason if grounding is not None and grounding.reason else "the model knows no floor (train it again)"
-        return None, [why if why.startswith("contacts are off") else f"contacts are off: {why}"]
+        return None, [contacts_off(model)]
     fixed = correct(filled, grounding.ground, lift=False, editable=~observed)
     return fixed, list(fixed.notes)
 
