@@ -182,7 +182,9 @@ def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
         codes.append(code)
         assert "Traceback" not in err and err.count("\n") <= 1, err
         names = read_dataset(h5).names
-        if code == 130:
+        if code == 130 and "already written" in err:  # Ctrl-C came after the file was replaced whole
+            assert err.startswith("error: interrupted") and f"m{k}" in names
+        elif code == 130:
             assert err.startswith("error: interrupted") and h5.read_bytes() == kept
         else:
             assert code == 0 and f"m{k}" in names, (code, err)

@@ -54,8 +54,10 @@ def test_generated_motion_is_complete(walk_120):
     assert g.n_frames == 715 and g.is_complete and g.fps == 120
     # non-modelled channels are the stored means (in place)
     np.testing.assert_allclose(g.column("lclavicle.ry"), walk_120.column("lclavicle.ry").mean())
-    # the modelled part is the demonstration, twice as slow
-    np.testing.assert_allclose(g.column("rtibia.rx")[::2], model.generate().column("rtibia.rx"), atol=0.05)
+    # the modelled part is the demonstration, twice as slow (raw decoder output: the foot lock
+    # solves the legs for each output's own contacts)
+    slow = model.generate(tau=2.0, contacts=False).column("rtibia.rx")
+    np.testing.assert_allclose(slow[::2], model.generate(contacts=False).column("rtibia.rx"), atol=0.05)
 
 
 def test_unknown_movement_and_newer_checkpoint(walk_120, tmp_path):

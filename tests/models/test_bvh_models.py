@@ -226,14 +226,13 @@ def test_a_turning_path_is_integrated_back_and_the_body_turns(up):
 def test_learned_root_travels_on_bandai(bandai):
     walks, _ = bandai
     model = train(walks, TrainConfig(model="dmp", root="learned"))
-    assert model.channels[-3:] == ("root.forward", "root.sideways", "root.yaw_rate")
-    assert "Hips.ty" in model.coding.channels and "Hips.ty" in model.channels
+    assert "Hips.ty" not in model.channels and model.grounding is not None and model.grounding.root
     g = model.generate("walk")
     travel = g.column("Hips.tz")[-1] - g.column("Hips.tz")[0]
     duration = (g.n_frames - 1) / g.fps
     assert travel / duration == pytest.approx(130, abs=50)  # cm/s, the walks' pace
     # in place, the hips stay where the fill puts them
-    still = train(walks, TrainConfig(model="dmp")).generate("walk")
+    still = train(walks, TrainConfig(model="dmp", root="in-place")).generate("walk")
     assert np.ptp(still.column("Hips.tz")) == 0.0
 
 

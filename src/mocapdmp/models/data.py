@@ -215,11 +215,19 @@ def _bvh_channels(channels: Sequence[str], motions: Sequence[Motion], skeleton: 
     return tuple(c for c in skeleton.channels if c in chosen)
 
 
-def prepare(motions: Sequence[Motion], config: TrainConfig, *, coding: RotationCoding | None = None) -> TrainingData:
+def prepare(
+    motions: Sequence[Motion], config: TrainConfig, *, coding: RotationCoding | None = None, root_channels: bool = False
+) -> TrainingData:
     """Build :class:`TrainingData` from motions and the data part of ``config``.
 
     ``coding`` keeps a model's rotation coding (to resume its training);
     by default a BVH skeleton's is made from these motions.
+
+    The root is never a channel of the model: with ``config.root`` learned
+    its travel gets DMPs of its own (:mod:`mocapdmp.models.physics`). Only
+    ``root_channels`` (to resume a model trained with the root's height,
+    speeds and yaw rate as channels, :data:`~mocapdmp.models.rootmotion.DERIVED`)
+    adds them, and then needs the root's translation channels.
 
     Raises
     ------
@@ -264,7 +272,7 @@ def prepare(motions: Sequence[Motion], config: TrainConfig, *, coding: RotationC
         raise DataError("no channel to model: every channel is constant or the root")
     if config.root not in ROOT_MODES:
         raise UnknownNameError("root mode", config.root, ROOT_MODES)
-    if config.root == "learned":
+    if root_channels:
         travel = travel_axes(sk)
         needed = [c or f"{body_root(sk)}'s translation along {'XYZ'[i]}" for c, i in zip(travel, plane_axes(sk))]
         needed = [n for n, c in zip(needed, travel) if not c or c not in first.channels]
