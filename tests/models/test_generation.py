@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from mocapdmp.core import ConfigError, UnknownNameError
-from mocapdmp.models import TrainConfig
+from mocapdmp.core import no_progress
+from mocapdmp.models import TrainConfig, model_class, prepare
 from mocapdmp.models.generation import blend, eta_schedule, solve_goal
-from mocapdmp.models.rootmotion import heading, integrate, root_features
+from mocapdmp.models.rootmotion import DERIVED, heading, integrate, root_features
 from mocapdmp.services import train
 
 
@@ -108,14 +109,27 @@ def test_root_features_integrate_back(walk_120):
 
 def test_learned_root_travels_in_place_does_not(walk_120):
     learned = train([walk_120], TrainConfig(model="dmp", root="learned"))
-    assert learned.channels[-4:] == ("root.TY", "root.forward", "root.sideways", "root.yaw_rate")
+    assert not set(learned.channels) & {"root.TY", *DERIVED}  # travel DMPs of their own, not model channels
+    assert learned.grounding is not None and learned.grounding.root
     g = learned.generate()
     travel = np.hypot(np.ptp(g.column("root.TX")), np.ptp(g.column("root.TZ")))
     true = np.hypot(np.ptp(walk_120.column("root.TX")), np.ptp(walk_120.column("root.TZ")))
     assert travel == pytest.approx(true, rel=0.1)
-    still = train([walk_120], TrainConfig(model="dmp")).generate()
+    still = train([walk_120], TrainConfig(model="dmp", root="in-place")).generate()
     assert np.ptp(still.column("root.TX")) == 0 and np.ptp(still.column("root.TZ")) == 0
+
+
+def test_root_as_model_channels_still_integrates(walk_120):
+    """Models trained with the root's height, speeds and yaw rate as channels (before travel DMPs) still travel."""
+    cfg = TrainConfig(model="dmp", root="learned")
+    data = prepare([walk_120], cfg, root_channels=True)
+    assert data.channels[-4:] == ("root.TY", *DERIVED)
+    model = model_class("dmp").train(data, cfg, no_progress, None)
+    g = model.generate()
+    travel = np.hypot(np.ptp(g.column("root.TX")), np.ptp(g.column("root.TZ")))
+    true = np.hypot(np.ptp(walk_120.column("root.TX")), np.ptp(walk_120.column("root.TZ")))
+    assert travel == pytest.approx(true, rel=0.1)
     from mocapdmp.services import evaluate
 
-    score = evaluate(learned, [walk_120]).motions[0]
+    score = evaluate(model, [walk_120]).motions[0]
     assert "root.forward" in score.rmse_other and "root.forward" not in score.rmse_deg

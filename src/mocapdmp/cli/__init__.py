@@ -29,6 +29,14 @@ def main() -> None:
         except BaseException:  # noqa: BLE001 - a second Ctrl-C here still ends in one line
             sys.stderr.write("error: interrupted\n")
         sys.exit(130)
+    finally:
+        # The command has finished (or reported its interruption). The
+        # interpreter restores the default SIGINT action while it shuts down,
+        # so a Ctrl-C now would kill the process (exit -2) after its files
+        # were written; an ignored SIGINT stays ignored.
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 __all__ = ["app", "main"]

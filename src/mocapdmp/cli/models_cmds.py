@@ -12,11 +12,45 @@ from ..models.reconstruction import DEFAULT_METHOD
 from ._common import command, err, out, print_json
 from .app import ForceOption, app
 
-InputsArg = Annotated[list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION) or AMC files.", show_default=False)]
+InputsArg = Annotated[
+    list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION), AMC files or BVH files.", show_default=False)
+]
 AsfOption = Annotated[Optional[Path], typer.Option("--asf", help="Skeleton of AMC inputs.", metavar="FILE.asf")]
 FpsInOption = Annotated[
-    Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it).", metavar="FPS")
+    Optional[float],
+    typer.Option("--fps", min=0.001, help="Frame rate of AMC inputs (they do not record it); overrides a BVH input's.", metavar="FPS"),
 ]
+
+
+ContactsOption = Annotated[
+    str,
+    typer.Option("--contacts", help="on: keep the feet on the floor (no frame below it, planted feet locked by leg IK); "
+                 "off: the model's output as it is.", metavar="on|off"),
+]  # fmt: skip
+
+
+def contacts_on(value: str) -> bool:
+    """``--contacts on|off`` to a bool (a usage error for anything else)."""
+    if value not in ("on", "off"):
+        raise typer.BadParameter(f"--contacts {value!r}: expected on or off")
+    return value == "on"
+
+
+def show_physics(report) -> None:  # type: ignore[no-untyped-def]
+    """One line per measured motion: the output, the raw decoding and the training data."""
+    if report is None or report.output is None:
+        return
+    rows = [("written", report.output)]
+    if report.raw is not report.output:
+        rows.append(("before the correction", report.raw))
+    rows += [(f"training {k} (mean)", v) for k, v in report.training.items()]
+    for what, p in rows:
+        skate = "-" if p.skating != p.skating else f"{p.skating:.2f} m/s"
+        out.print(
+            f"{what}: lowest foot {p.lowest_mm:.1f} mm ({p.frames_below} frames > 5 mm below the floor), "
+            f"float {p.float_mm:.1f} mm, foot skating {skate}, root speed {p.root_speed:.2f} m/s",
+            markup=False,
+        )
 
 
 def split_names(values: list[str] | None) -> tuple[str, ...]:
@@ -72,7 +106,7 @@ def evaluate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
     inputs: InputsArg,
     motion: Annotated[Optional[list[str]], typer.Option("--motion", help="Evaluate only these motions.")] = None,
-    label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC inputs.")] = None,
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of AMC or BVH inputs.")] = None,
     goal: Annotated[
         str, typer.Option("--goal", help="Goal of each rollout: stored (the model's) or own (from the motion's last frame; "
                           "a rhythmic movement's mean over the motion).")
@@ -82,6 +116,10 @@ def evaluate_cmd(
                           "score frames K to the end.")
     ] = 0,
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
+    physics: Annotated[
+        bool, typer.Option("--physics", help="Also measure feet and floor: penetration, float, foot skating and root "
+                           "speed of each motion and of the model's rollout of it (raw and corrected).")
+    ] = False,
     asf: AsfOption = None,
     fps: FpsInOption = None,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
@@ -91,7 +129,7 @@ def evaluate_cmd(
 
     model = load_model(model_path)
     motions = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motion))
-    result = evaluate(model, motions, goal=goal, observe=observe)
+    result = evaluate(model, motions, goal=goal, observe=observe, physics=physics)
     if json_out:
         print_json(result.to_json())
         return
@@ -111,6 +149,15 @@ def evaluate_cmd(
             out.print(t)
     scored = f" (frames {observe} on, given the first {observe})" if observe else ""
     out.print(f"mean RMSE over motions{scored}: {result.mean_rmse_deg:.3f} degrees")
+    if result.physics:
+        t = Table("motion", "what", "lowest foot (mm)", "frames > 5 mm below", "float (mm)", "foot skating (m/s)",
+                  "root speed (m/s)", title="feet and floor: each motion, the model's rollout raw and corrected")  # fmt: skip
+        for p in result.physics:
+            for what, x in (("source", p.source), ("rollout, raw", p.raw), ("rollout, corrected", p.corrected)):
+                skate = "-" if x.skating != x.skating else f"{x.skating:.3f}"
+                t.add_row(p.name if what == "source" else "", what, f"{x.lowest_mm:.1f}", str(x.frames_below),
+                          f"{x.float_mm:.1f}", skate, f"{x.root_speed:.2f}")  # fmt: skip
+        out.print(t)
 
 
 def parse_goal(items: list[str] | None) -> dict[str, float]:
@@ -131,7 +178,7 @@ def parse_goal(items: list[str] | None) -> dict[str, float]:
 @command
 def generate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5.")],
     movement: Annotated[Optional[str], typer.Option("--movement", help="The movement (label) to generate.")] = None,
     frames: Annotated[Optional[int], typer.Option("--frames", min=2, help="Number of frames.")] = None,
     tau: Annotated[Optional[float], typer.Option("--tau", help="Temporal scaling: 2 is twice as slow.")] = None,
@@ -140,7 +187,9 @@ def generate_cmd(
         Optional[str], typer.Option("--start-from", help="Start from another movement's state (LABEL) or a motion's first frames.")
     ] = None,
     goal_from: Annotated[Optional[str], typer.Option("--goal-from", help="Goal pose: the last frame of this motion.")] = None,
-    goal: Annotated[Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat).")] = None,
+    goal: Annotated[
+        Optional[list[str]], typer.Option("--goal", help="Goal pose channel: CHANNEL=DEGREES (repeat), e.g. rtibia.rx=40, LowerLeg_R.rz=40.")
+    ] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the generated motion.")] = None,
     sample: Annotated[
         Optional[int], typer.Option("--sample", min=1, metavar="N", help="N new variants of a rhythmic movement, drawn from "
@@ -154,6 +203,8 @@ def generate_cmd(
     fps: Annotated[
         Optional[float], typer.Option("--fps", min=0.001, help="Frame rate of an AMC file given to --start-from or --goal-from.", metavar="FPS")
     ] = None,
+    contacts: ContactsOption = "on",
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object (with the output's physics).")] = False,
     force: ForceOption = False,
 ) -> None:
     """Generate a complete motion from a model: retimed, from another start, towards a goal pose; or new variants."""
@@ -177,11 +228,16 @@ def generate_cmd(
         for p in drawn.paths:
             out.print(f"wrote {p}")
         return
+    on = contacts_on(contacts)
     model = load_model(model_path)
     result = generate_to_file(
         model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, start_from=start_from,
-        goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, force=force,
+        goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, contacts=on, force=force,
     )  # fmt: skip
+    if json_out:
+        print_json(result.to_json())
+        return
+    show_notes(result.notes)
     m = result.motion
     out.print(f"generated {m.name}: {m.n_frames} frames at {m.fps:g} fps ({m.label})")
     if result.start:
@@ -192,6 +248,7 @@ def generate_cmd(
             f"goal pose on {len(g.channels)} channels: the decoded goal is {g.residual_deg:.3f} degrees (RMS) from it; "
             f"the movement's own goal was {g.unmodified_residual_deg:.3f}"
         )
+    show_physics(result.physics)
     out.print(f"wrote {result.path}")
 
 
@@ -199,7 +256,7 @@ def generate_cmd(
 @command
 def interpolate_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint with two movements or more.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5.")],
     from_label: Annotated[str, typer.Option("--from", help="The movement it starts as (e.g. walk).")],
     to_label: Annotated[str, typer.Option("--to", help="The movement it turns into (e.g. run).")],
     center: Annotated[Optional[float], typer.Option("--center", help="Frame where the blend is half way (default: the middle).")] = None,
@@ -208,6 +265,8 @@ def interpolate_cmd(
     eta: Annotated[Optional[float], typer.Option("--eta", help="A fixed blend instead (0.5: half walk, half run).")] = None,
     reverse: Annotated[bool, typer.Option("--reverse", help="Swap --from and --to.")] = False,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the motion.")] = None,
+    contacts: ContactsOption = "on",
+    json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object (with the output's physics).")] = False,
     force: ForceOption = False,
 ) -> None:
     """A transition from one movement to another, or a fixed blend.
@@ -217,14 +276,20 @@ def interpolate_cmd(
     """
     from ..services import interpolate_to_file, load_model
 
+    on = contacts_on(contacts)
     model = load_model(model_path)
     r = interpolate_to_file(
         model, out_path, from_label=from_label, to_label=to_label, center=center, steepness=steepness,
-        frames=frames, eta=eta, reverse=reverse, name=name, force=force,
+        frames=frames, eta=eta, reverse=reverse, name=name, contacts=on, force=force,
     )  # fmt: skip
+    if json_out:
+        print_json(r.to_json())
+        return
+    show_notes(r.notes)
     half = int(np_argmax_half(r.eta))
     what = f"fixed blend eta {r.eta[0]:g}" if eta is not None else f"eta crosses 0.5 at frame {half}"
     out.print(f"{r.from_label} to {r.to_label}: {r.motion.n_frames} frames at {r.motion.fps:g} fps, {what}")
+    show_physics(r.physics)
     out.print(f"wrote {r.path}")
 
 
@@ -241,13 +306,15 @@ def export_bvh_cmd(
     file: Annotated[Optional[Path], typer.Argument(help="A mocapdmp HDF5 file that holds motions.")] = None,
     out_path: Annotated[Path, typer.Option("--out", help="BVH file to write.")] = Path("out.bvh"),
     motion: Annotated[Optional[str], typer.Option("--motion", help="Motion name (may be left out if the file holds one).")] = None,
-    from_amc: Annotated[Optional[Path], typer.Option("--from-amc", help="Convert this AMC file instead (with --asf, --fps).")] = None,
-    scale: Annotated[str, typer.Option("--scale", help="Length factor, or 'metres' (CMU: inches / 0.45).")] = "1",
+    from_amc: Annotated[
+        Optional[Path], typer.Option("--from-amc", help="Convert this AMC file (with --asf, --fps) or BVH file instead.")
+    ] = None,
+    scale: Annotated[str, typer.Option("--scale", help="Length factor, or 'metres' (CMU: inches / 0.45; BVH: its length unit).")] = "1",
     asf: AsfOption = None,
     fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Write a motion as BVH, which Blender imports out of the box."""
+    """Write a motion as BVH, which Blender imports out of the box: on its own BVH skeleton, or converted from ASF."""
     from ..core.errors import ConfigError
     from ..services import export_bvh, load_motion
     from ..services.dataset import pick_motion
@@ -268,10 +335,11 @@ def export_bvh_cmd(
 @command
 def reconstruct_cmd(
     model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
-    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps) or DATA.h5:MOTION.")],
-    out_path: Annotated[Path, typer.Option("--out", help="OUT.amc or OUT.h5: the complete motion.")],
+    input_path: Annotated[str, typer.Argument(help="An AMC file (with --asf, --fps), a BVH file or DATA.h5:MOTION.")],
+    out_path: Annotated[Path, typer.Option("--out", help="OUT.bvh, OUT.amc (ASF skeletons) or OUT.h5: the complete motion.")],
     missing: Annotated[
-        Optional[list[str]], typer.Option("--missing", help="Missing bone, channel or group (repeat): rtibia, rtibia.rx, right-leg.")
+        Optional[list[str]],
+        typer.Option("--missing", help="Missing bone or joint, channel or group (repeat): rtibia, rtibia.rx, UpperLeg_R, right-leg."),
     ] = None,
     frames: Annotated[Optional[str], typer.Option("--frames", help="Where they are missing: A:B, 0-based, half-open.")] = None,
     method: Annotated[
@@ -284,22 +352,27 @@ def reconstruct_cmd(
         Optional[list[str]],
         typer.Option("--option", help="A setting of the method: KEY=VALUE (repeat), e.g. prior=5 for latent.", metavar="KEY=VALUE"),
     ] = None,
-    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC input.")] = None,
+    label: Annotated[Optional[str], typer.Option("--label", help="Label of an AMC or BVH input.")] = None,
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
+    contacts: ContactsOption = "on",
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     force: ForceOption = False,
 ) -> None:
-    """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known."""
+    """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known.
+
+    With --contacts on a filled leg keeps its foot on the floor (IK on the filled channels only; observed values are never changed).
+    """
     from ..services import load_model, load_motion
     from ..services.reconstruct import reconstruct_to_file
 
+    on = contacts_on(contacts)
     model = load_model(model_path)
     motion = load_motion(input_path, asf=asf, fps=fps, label=label)
     result = reconstruct_to_file(
         model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=frames, method=method,
-        options=split_pairs(option or [], option="--option"),
+        options=split_pairs(option or [], option="--option"), contacts=on,
     )  # fmt: skip
     if json_out:
         print_json(result.to_json())
@@ -315,7 +388,8 @@ def reconstruct_cmd(
 
         table = Table("channel", "RMSE", "unit", title=f"{motion.name}: error over the missing part")
         for c, v in result.rmse.items():
-            table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else "skeleton length units")
+            length = motion.skeleton.units.length_name or "skeleton length units"
+            table.add_row(c, f"{v:.3f}", "degrees" if result.units[c] == "deg" else length)
         out.print(table)
         if result.mean_rmse_deg is not None:
             out.print(f"RMS error over all missing angles: {result.mean_rmse_deg:.3f} degrees")

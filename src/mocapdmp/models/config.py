@@ -89,8 +89,9 @@ class TrainConfig:
                                         section="data", metavar="STD")  # fmt: skip
     resample: int | None = setting(None, "Frames per demonstration (default: each label's median length).",
                                    section="data", metavar="FRAMES", min=4)  # fmt: skip
-    root: str = setting("in-place", "Root: in-place (height and rotation from the data, no travel) or learned "
-                        "(height, body-frame speeds and yaw rate modelled, integrated on output).",
+    root: str = setting("learned", "Root: learned (its height, body-frame speeds and yaw rate get a DMP per "
+                        "movement beside the joints', integrated into travel on output) or in-place (the mean "
+                        "height and heading of the data: a walk on the spot, for game-style loops).",
                         section="data", choices=("in-place", "learned"))  # fmt: skip
     # DMP
     dmp_type: str = setting("auto", "DMP of each movement: rhythmic (a limit cycle: walks on for any number of cycles, "
@@ -116,11 +117,21 @@ class TrainConfig:
                                  "(the dictionary of sparse coding), so that --sparsity cannot be undone by growing "
                                  "the decoder.", section="network")  # fmt: skip
     # training
-    steps: int = setting(3000, "Training steps.", section="training", metavar="N", min=0)
+    steps: int = setting(3000, "Most training steps (loss-and-gradient evaluations); L-BFGS, and Adam at a constant "
+                         "learning rate, stop earlier on a plateau.", section="training", metavar="N", min=0)  # fmt: skip
     lr: float = setting(1e-2, "Learning rate (Adadelta: the thesis used 0.1).", section="training", metavar="LR")
     lr_schedule: str = setting("cosine", "Learning-rate schedule (cosine decays to 1%).", section="training",
                                choices=("cosine", "constant"))  # fmt: skip
-    optimizer: str = setting("adam", "Optimizer.", section="training", choices=("adam", "adadelta"))
+    optimizer: str = setting("auto", "Optimizer (auto: L-BFGS for an aedmp with one demonstration per movement and "
+                             "no noise, else Adam).", section="training",
+                             choices=("auto", "lbfgs", "adam", "adadelta"))  # fmt: skip
+    plateau: float = setting(0.0125, "Stop when the training loss, as an RMS error in degrees, fell by less than this "
+                             "and by less than plateau_fraction of itself over the last patience steps (L-BFGS, or a "
+                             "constant lr_schedule; 0: run all steps).", section="training", metavar="DEG", min=0)  # fmt: skip
+    plateau_fraction: float = setting(0.05, "The relative part of the plateau test (of the current error).",
+                                      section="training", metavar="F", min=0)  # fmt: skip
+    patience: int = setting(100, "Steps the plateau test looks back over.", section="training", metavar="N", min=1)
+    lbfgs_memory: int = setting(50, "Correction pairs L-BFGS keeps.", section="training", metavar="N", min=1)
     batch_size: int | None = setting(None, "Demonstrations per movement and step (default: all).", section="training",
                                      metavar="N", min=1)  # fmt: skip
     loss_space: str = setting("degrees", "Loss over channels weighted by their variance (as evaluation measures "
@@ -146,6 +157,8 @@ class TrainConfig:
     # runtime
     seed: int = setting(0, "Random seed (repeatable runs on one machine).", section="runtime", metavar="N")
     device: str = setting("cpu", "Where to train.", section="runtime", choices=("cpu", "cuda", "auto"))
+    threads: int | None = setting(None, "CPU threads for training (default: chosen from the problem size and the "
+                                  "free cores).", section="runtime", metavar="N", min=1)  # fmt: skip
 
     def __post_init__(self) -> None:
         if self.dmp_type not in DMP_TYPES:

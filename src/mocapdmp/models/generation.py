@@ -28,14 +28,14 @@ def start_state(model: Model, source: str | Motion) -> State:
         dmp = model.movement(source).dmp
         return dmp.y0_, dmp.yd0_
     motion = source.at_fps(model.fps)
-    _, z0, zd0, _ = model.encode_state(model_values(motion, model.channels), 1.0 / model.fps)
+    _, z0, zd0, _ = model.encode_state(model.values_of(motion), 1.0 / model.fps)
     return z0, zd0
 
 
 def last_pose(model: Model, motion: Motion) -> dict[str, float]:
-    """Every modelled angle of a motion's last frame (a goal pose for :func:`solve_goal`)."""
-    last = model_values(motion, model.channels)[-1]
-    return {c: float(v) for c, v in zip(model.channels, last) if is_rotation(c)}
+    """Every modelled angle of a motion's last frame (a goal pose for :func:`solve_goal`), as the skeleton's channels."""
+    last = model_values(motion, model.source_channels)[-1]
+    return {c: float(v) for c, v in zip(model.source_channels, last) if is_rotation(c)}
 
 
 @dataclass(frozen=True)
@@ -72,17 +72,21 @@ def solve_goal(
     it is carried into the latent space; this finds the latent goal by
     minimising the decoded pose's error on the requested channels (a little
     ridge towards the stored goal keeps the other channels sensible), with
-    L-BFGS through the decoder.
+    L-BFGS through the decoder. ``pose`` names the skeleton's channels
+    (:attr:`Model.source_channels`); a model that codes rotations matches
+    the requested joints' coded rotations (:meth:`Model.model_pose`), and
+    the residuals are measured on the Euler angles asked for.
     """
     if not pose:
         raise ConfigError("no goal pose given")
-    unknown = [c for c in pose if c not in model.channels]
+    unknown = [c for c in pose if c not in model.source_channels]
     if unknown:
-        raise UnknownNameError("modelled channel", unknown[0], model.channels)
+        raise UnknownNameError("modelled channel", unknown[0], model.source_channels)
     g0 = np.asarray(model.movement(label).goal, dtype=np.float64)
     mean, std = model.normaliser
-    idx = [model.channels.index(c) for c in pose]
-    target = np.array([pose[c] for c in pose], dtype=np.float64)
+    targets = model.model_pose(pose, g0)
+    idx = [model.channels.index(c) for c in targets]
+    target = np.array([targets[c] for c in targets], dtype=np.float64)
     tn = torch.as_tensor((target - mean[idx]) / std[idx], dtype=torch.float32)
     w = torch.as_tensor(std[idx] ** 2 / np.mean(std[idx] ** 2), dtype=torch.float32)
     g = torch.nn.Parameter(torch.as_tensor(g0, dtype=torch.float32))
@@ -99,13 +103,11 @@ def solve_goal(
 
     opt.step(closure)
     goal = g.detach().double().numpy()
-
-    def residual(z: np.ndarray) -> float:
-        return float(np.sqrt(np.mean((model.decode(z[None])[0][idx] - target) ** 2)))
-
+    requested = np.array([pose[c] for c in pose], dtype=np.float64)
     return GoalSolution(
-        goal=goal, channels=tuple(pose), target=target, residual_deg=residual(goal), unmodified_residual_deg=residual(g0)
-    )
+        goal=goal, channels=tuple(pose), target=requested, residual_deg=model.pose_error(goal, pose),
+        unmodified_residual_deg=model.pose_error(g0, pose),
+    )  # fmt: skip
 
 
 def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:
@@ -120,7 +122,13 @@ def eta_schedule(n_frames: int, center: float, steepness: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Blend:
-    """A transition between two movements, in the model's DMP space."""
+    """A transition between two movements, in the model's DMP space.
+
+    ``travel`` (T, 4) is the root's travel features blended with the same
+    ``eta`` (None without learned travel), ``time_scale`` (T,) the blend's
+    temporal scaling relative to the movements' own speeds (speeds are
+    divided by it).
+    """
 
     z: np.ndarray
     eta: np.ndarray
@@ -128,6 +136,54 @@ class Blend:
     fps: float
     from_label: str
     to_label: str
+    travel: np.ndarray | None = None
+    time_scale: np.ndarray | None = None
+
+
+def _goal(dmp: DiscreteDMP | RhythmicDMP) -> np.ndarray:
+    return dmp.anchor_ if isinstance(dmp, RhythmicDMP) else dmp.goal_
+
+
+def blend_dmps(
+    a: DiscreteDMP | RhythmicDMP, b: DiscreteDMP | RhythmicDMP, e: np.ndarray, *, dt: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Two DMPs of one kind rolled out as one, blended by ``e`` (T,): the rollout (T, C) and its time scaling (T,).
+
+    See :func:`blend`. The time scaling is 1 for rhythmic DMPs (each
+    movement at its own cadence, the frequencies blended) and the blended
+    ``tau`` of the time-normalised discrete ones.
+    """
+    frames = e.shape[0]
+    ec = e[:, None]
+    goal = (1 - ec) * _goal(a) + ec * _goal(b)
+    y0 = (1 - e[0]) * a.y0_ + e[0] * b.y0_
+    if isinstance(a, RhythmicDMP):
+        assert isinstance(b, RhythmicDMP)
+        omega = (1 - e) * (2 * np.pi / a.period_) + e * (2 * np.pi / b.period_)
+        phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * dt)])
+        basis = a._basis(phi)
+        w = (1 - e)[:, None, None] * a.weights_ + e[:, None, None] * b.weights_
+        force = np.einsum("tn,tnk->tk", basis, w)
+        taus = 1.0 / omega
+        yd0 = (1 - e[0]) * a.yd0_ + e[0] * b.yd0_
+        scale = np.ones(frames)
+    else:
+        assert isinstance(b, DiscreteDMP)
+        D_out = (frames - 1) * dt
+        forces, tau_l, vel = [], [], []
+        for dmp in (a, b):
+            D = (dmp.n_frames_ - 1) * dmp.dt_
+            tau = D_out / D
+            s = canonical_phase(frames, dt, alpha_s=dmp.alpha_s, tau=tau)
+            forces.append(dmp.forcing(s))
+            tau_l.append(tau)
+            vel.append(dmp.yd0_ / tau)
+        force = (1 - ec) * forces[0] + ec * forces[1]
+        taus = (1 - e) * tau_l[0] + e * tau_l[1]
+        yd0 = (1 - e[0]) * vel[0] + e[0] * vel[1]
+        scale = taus
+    z = rollout_varying(y0, yd0, goal, force, taus, dt=dt, alpha=a.alpha, beta=a.beta_)
+    return z, scale
 
 
 def blend(
@@ -151,7 +207,9 @@ def blend(
     the result can walk on into a run for any number of frames. Discrete
     movements are time-normalised: each DMP is evaluated at the same
     fraction of its own duration, as in the research (which resampled both
-    to 100 frames).
+    to 100 frames). Where the model learned the root's travel, its travel
+    DMPs are blended with the same ``eta``: the speed changes through the
+    transition.
     """
     if len(model.movements) < 2:
         raise ConfigError(f"interpolate needs a model with two movements; this one knows only {', '.join(model.labels)}")
@@ -178,34 +236,11 @@ def blend(
         e = np.full(frames, float(eta))
     else:
         e = eta_schedule(frames, float(frames / 2 if center is None else center), steepness)
-    ec = e[:, None]
-    goal = (1 - ec) * a.goal + ec * b.goal
-    y0 = (1 - e[0]) * a.dmp.y0_ + e[0] * b.dmp.y0_
-    if isinstance(a.dmp, RhythmicDMP):
-        assert isinstance(b.dmp, RhythmicDMP)
-        omega = (1 - e) * (2 * np.pi / a.dmp.period_) + e * (2 * np.pi / b.dmp.period_)
-        phi = np.concatenate([[0.0], np.cumsum(0.5 * (omega[1:] + omega[:-1]) * dt)])
-        basis = a.dmp._basis(phi)
-        w = (1 - e)[:, None, None] * a.dmp.weights_ + e[:, None, None] * b.dmp.weights_
-        force = np.einsum("tn,tnk->tk", basis, w)
-        taus = 1.0 / omega
-        yd0 = (1 - e[0]) * a.dmp.yd0_ + e[0] * b.dmp.yd0_
-        alpha, beta = a.dmp.alpha, a.dmp.beta_
-    else:
-        assert isinstance(a.dmp, DiscreteDMP) and isinstance(b.dmp, DiscreteDMP)
-        D_out = (frames - 1) * dt
-        forces, tau_l, vel = [], [], []
-        for mv in (a, b):
-            D = (mv.dmp.n_frames_ - 1) * mv.dmp.dt_
-            tau = D_out / D
-            s = canonical_phase(frames, dt, alpha_s=mv.dmp.alpha_s, tau=tau)
-            forces.append(mv.dmp.forcing(s))
-            tau_l.append(tau)
-            vel.append(mv.dmp.yd0_ / tau)
-        force = (1 - ec) * forces[0] + ec * forces[1]
-        taus = (1 - e) * tau_l[0] + e * tau_l[1]
-        yd0 = (1 - e[0]) * vel[0] + e[0] * vel[1]
-        alpha, beta = a.dmp.alpha, a.dmp.beta_
-    z = rollout_varying(y0, yd0, goal, force, taus, dt=dt, alpha=alpha, beta=beta)
-    fill = (1 - ec) * a.fill + ec * b.fill
-    return Blend(z=z, eta=e, fill=fill, fps=1.0 / dt, from_label=a.label, to_label=b.label)
+    z, _ = blend_dmps(a.dmp, b.dmp, e, dt=dt)
+    fill = (1 - e[:, None]) * a.fill + e[:, None] * b.fill
+    travel = scale = None
+    grounding = model.grounding
+    if grounding is not None and a.label in grounding.root and b.label in grounding.root:
+        travel, scale = blend_dmps(grounding.root[a.label], grounding.root[b.label], e, dt=dt)
+    return Blend(z=z, eta=e, fill=fill, fps=1.0 / dt, from_label=a.label, to_label=b.label, travel=travel,
+                 time_scale=scale)  # fmt: skip

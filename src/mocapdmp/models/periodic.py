@@ -106,10 +106,19 @@ def fit_dmp(
     return dmp.fit_demos([encode(y) for y in seqs], rhythm.dt, phases=rhythm.phases, periods=rhythm.periods)
 
 
+CODED_ROTATION = ("vx", "vy", "vz")
+"""Suffixes of a BVH model's coded rotation channels (rotation vectors, in degrees: :mod:`mocapdmp.models.data`)."""
+
+
 def angle_weights(channels: tuple[str, ...], skeleton: Skeleton) -> np.ndarray:
-    """Per channel: 1 for an angle in degrees ((180/pi)^2 for radians, so distances are in degrees), 0 otherwise."""
+    """Per channel: 1 for an angle in degrees ((180/pi)^2 for radians, so distances are in degrees), 0 otherwise.
+
+    A BVH model's coded rotation channels (``Hips.vx`` ...) are in degrees. If no
+    channel is an angle, every channel counts the same.
+    """
     scale = (180.0 / np.pi) ** 2 if skeleton.units.angle == "rad" else 1.0
-    return np.array([scale if is_rotation(c) else 0.0 for c in channels])
+    w = np.array([scale if is_rotation(c) else 1.0 if c.rsplit(".", 1)[-1] in CODED_ROTATION else 0.0 for c in channels])
+    return w if w.any() else np.ones(len(channels))
 
 
 def joint_limits(channels: tuple[str, ...], skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:

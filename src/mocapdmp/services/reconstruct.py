@@ -21,6 +21,7 @@ from ..core.errors import ConfigError, DataError, SkeletonMismatchError
 from ..core.motion import Motion
 from ..core.skeleton import is_rotation
 from ..models import Model
+from ..models.ground import Correction
 from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
 from ..models.reconstruction.method import model_view
 from ..models.rootmotion import DERIVED
@@ -101,6 +102,7 @@ class ReconstructResult:
     units: dict[str, str]
     notes: tuple[str, ...] = ()
     path: Path | None = None
+    correction: Correction | None = None
 
     @property
     def rmse_deg(self) -> dict[str, float] | None:
@@ -116,6 +118,7 @@ class ReconstructResult:
             "rmse_deg": self.rmse_deg,
             "rmse_length": None if self.rmse is None else {c: v for c, v in self.rmse.items() if self.units[c] == "length"},
             "mean_rmse_deg": self.mean_rmse_deg,
+            "contacts": None if self.correction is None else self.correction.to_json(),
             "out": None if self.path is None else str(self.path),
         }
 
@@ -128,6 +131,7 @@ def reconstruct(
     frames: str | tuple[int, int] | None = None,
     method: str | None = None,
     options: Mapping[str, Any] | None = None,
+    contacts: bool = False,
 ) -> ReconstructResult:
     """Fill the missing channels (and any NaN gaps) of ``motion`` with ``model``.
 
@@ -145,13 +149,17 @@ def reconstruct(
         :data:`DEFAULT_METHOD`.
     options
         The method's options by name (``{"prior": "5"}``; text or values).
+    contacts
+        Keep the feet of filled legs on the floor (:func:`contact_fix`):
+        off here, so that the methods' fills are measured as they are;
+        :func:`reconstruct_to_file` (the command) turns it on.
     """
     auto = method is None and not options
     name = DEFAULT_METHOD if method is None else method
     solver = method_class(name).fit(model, options)
     if not motion.skeleton.same_structure(model.skeleton):
         raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
-    absent = [c for c in model.channels if c not in motion.channels and c not in DERIVED]
+    absent = [c for c in model.source_channels if c not in motion.channels and c not in DERIVED]
     if absent:
         raise SkeletonMismatchError(
             f"motion {motion.name!r} lacks {len(absent)} of the model's channels (e.g. {', '.join(absent[:4])})"
@@ -189,11 +197,21 @@ def reconstruct(
             raise DataError(f"method {name} left values unfilled")
     out = view.put_back(filled)
     notes.extend(_fill_unmodelled(model, motion, observed, out))
+    correction = None
+    if contacts and not observed.all():
+        correction, more = contact_fix(model, motion.replace(values=out), observed)
+        notes.extend(more)
+        if correction is not None:
+            out = np.array(correction.motion.values)
 
     units = {c: "deg" if is_rotation(c) else "length" for c in declared}
     rmse = mean = None
     if cols and np.isfinite(truth).all():
         err = out[a:b][:, cols] - truth
+        turn = 360.0 if motion.skeleton.units.angle == "deg" else 2 * np.pi
+        rot = np.array([units[c] == "deg" for c in declared])
+        off = rot & (np.abs(err) > turn / 2)  # an angle a whole turn away is the same angle (BVH angles wrap)
+        err[off] = (err[off] + turn / 2) % turn - turn / 2
         if motion.skeleton.units.angle == "rad":
             rot = np.array([units[c] == "deg" for c in declared])
             err[:, rot] = np.degrees(err[:, rot])
@@ -203,12 +221,29 @@ def reconstruct(
     return ReconstructResult(
         motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
         frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
+        correction=correction,
     )  # fmt: skip
+
+
+def contact_fix(model: Model, filled: Motion, observed: np.ndarray) -> tuple[Correction | None, list[str]]:
+    """Lock the planted feet of filled legs (IK on filled values only; nothing observed changes, the body is not raised).
+
+    Returns the correction (None where the model knows no floor) and notes.
+    """
+    from ..models.ground import correct
+    from ..models.physics import contacts_off
+
+    grounding = model.grounding
+    if grounding is None or grounding.ground is None:
+        return None, [contacts_off(model)]
+    fixed = correct(filled, grounding.ground, lift=False, editable=~observed)
+    return fixed, list(fixed.notes)
 
 
 def _fill_unmodelled(model: Model, motion: Motion, observed: np.ndarray, out: np.ndarray) -> list[str]:
     """Missing channels the model does not model (root, near-constant bones) take the training values, in place."""
-    idx = [i for i, c in enumerate(motion.channels) if c not in model.channels and not observed[:, i].all()]
+    modelled = set(model.source_channels)
+    idx = [i for i, c in enumerate(motion.channels) if c not in modelled and not observed[:, i].all()]
     if not idx:
         return []
     label = motion.label if motion.label in model.movements else None
@@ -229,13 +264,18 @@ def reconstruct_to_file(
     *,
     force: bool = False,
     name: str | None = None,
+    contacts: bool = True,
     **kwargs: Any,
 ) -> ReconstructResult:
-    """:func:`reconstruct` and write the complete motion (AMC or dataset file); nothing is written on error."""
-    from .outputs import check_motion_output, write_motion_output
+    """:func:`reconstruct` (with ``contacts`` on by default) and write the complete motion (AMC, BVH or dataset file).
+
+    Nothing is written on error.
+    """
+    from .outputs import check_motion_output, check_output_format, write_motion_output
 
     path = check_motion_output(out)
-    result = reconstruct(model, motion, **kwargs)
+    check_output_format(path, motion)
+    result = reconstruct(model, motion, contacts=contacts, **kwargs)
     m = result.motion.replace(name=name or f"{motion.name}-reconstructed")
     written = write_motion_output(m, path, force=force)
     return replace(result, motion=m, path=written)
