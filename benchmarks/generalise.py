@@ -215,6 +215,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="folds 0-2 and 500 steps: a check that it runs")
     parser.add_argument("--folds", default=None, help="comma-separated folds (default: all 9; --quick: 0,1,2)")
     parser.add_argument("--steps", type=int, default=None, help="training steps (default: train's; --quick: 500)")
+    parser.add_argument("--budget", type=float, default=None, metavar="MIN",
+                        help="start no new fold after MIN minutes (the section names the folds that ran)")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     folds = [int(f) for f in args.folds.split(",")] if args.folds else (list(range(3)) if args.quick else list(range(N_FOLDS)))
@@ -226,9 +228,15 @@ def main() -> None:
     scores: dict[int, dict[str, float]] = {}
     sampling: dict = {}
     fold_seconds = []
+    done = []
     for k in folds:
+        if args.budget is not None and done and time.perf_counter() - t0 > 60 * args.budget:
+            print(f"budget of {args.budget:g} min spent: folds {done} ran", flush=True)
+            break
         fold_seconds.append(run_fold(k, motions, steps, scores, sampling))
+        done.append(k)
         print(f"fold {k}: {fold_seconds[-1]:.0f} s", flush=True)
+    folds = done
     load1 = os.getloadavg()[0]
     seconds = time.perf_counter() - t0
 
