@@ -62,7 +62,7 @@ def test_bad_model_inputs(cmu35, tiny_asf, tiny_amc, tmp_path):
     assert r.exit_code == 1 and "rollout, ridge, lwr" in r.stderr
     assert not (tmp_path / "m.h5").exists()
     model = tmp_path / "walk.h5"
-    run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--basis", 10, "--out", model)
+    run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--dmp", "discrete", "--basis", 10, "--out", model)
     before = model.read_bytes()
     r = run("train", amc, "--asf", asf, "--fps", 120, "--model", "dmp", "--basis", 10, "--out", model)
     assert r.exit_code == 1 and "--force" in r.stderr and model.read_bytes() == before
@@ -73,7 +73,7 @@ def test_bad_model_inputs(cmu35, tiny_asf, tiny_amc, tmp_path):
     r = run("evaluate", model, tiny_amc, "--asf", tiny_asf, "--fps", 120)
     assert r.exit_code == 1 and "lacks" in r.stderr
     r = run("generate", model, "--cycles", 2, "--out", tmp_path / "g.amc")
-    assert r.exit_code == 1 and "--rhythmic" in r.stderr
+    assert r.exit_code == 1 and "--dmp rhythmic" in r.stderr
     assert not (tmp_path / "g.amc").exists()
 
 
