@@ -66,7 +66,7 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
     for frames in (None, 100):
         for name, kw in variants:
             model, secs = timed_train([walk], TrainConfig(resample=frames, **kw))
-            score = evaluate(model, [walk]).motions[0]
+            score = evaluate(model, [walk], goal="own").motions[0]
             recon = ""
             if model.kind != "pca-dmp" and hasattr(model, "net"):
                 m = walk.resample(fps=model.movement("walk").fps)
@@ -79,7 +79,7 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
     seeds = []
     for seed in (0, 1, 2):
         model, secs = timed_train([walk], TrainConfig(seed=seed, steps=steps))
-        seeds.append((seed, evaluate(model, [walk]).mean_rmse_deg, secs))
+        seeds.append((seed, evaluate(model, [walk], goal="own").mean_rmse_deg, secs))
     text = "\n\n".join(
         [
             "### 1. The research's comparison on 35_01 (latent 5, 40 bases)",
@@ -110,8 +110,8 @@ def part2(skeleton, steps: int) -> str:
     mean_demo = demos.mean(axis=0)
     rows = []
     for m in held:
-        own = evaluate(model, [m]).motions[0].mean_rmse_deg
-        own_dmp = evaluate(dmp_model, [m]).motions[0].mean_rmse_deg
+        own = evaluate(model, [m], goal="own").motions[0].mean_rmse_deg
+        own_dmp = evaluate(dmp_model, [m], goal="own").motions[0].mean_rmse_deg
         truth = resample_values(model_values(m, model.channels), g.shape[0])
         rows.append([m.name, m.n_frames, f"{own:.2f}", f"{own_dmp:.2f}", f"{rmse_per_channel(g, truth).mean():.2f}",
                      f"{rmse_per_channel(mean_demo, truth).mean():.2f}"])  # fmt: skip
@@ -139,7 +139,7 @@ def part3(skeleton, steps: int) -> str:
     run_only, t_run = timed_train(runs, TrainConfig(steps=steps))
 
     def label_mean(model, motions):
-        return np.mean([s.mean_rmse_deg for s in evaluate(model, motions).motions])
+        return np.mean([s.mean_rmse_deg for s in evaluate(model, motions, goal="own").motions])
 
     rows = [
         ["walk", len(walks), f"{label_mean(both, walks):.2f}", f"{label_mean(walk_only, walks):.2f}"],
@@ -225,7 +225,7 @@ def part5(walk, steps: int) -> tuple[str, dict[str, float]]:
         mask[:, idx] = False
         filled = model.autoencode(np.where(mask, v, np.nan), mask)
         miss = float(np.sqrt(np.mean((filled[:, idx] - v[:, idx]) ** 2)))
-        roll = evaluate(model, [walk]).mean_rmse_deg
+        roll = evaluate(model, [walk], goal="own").mean_rmse_deg
         facts[name] = miss
         rows.append([name, f"{clean:.3f}", f"{miss:.2f}", f"{roll:.3f}", model.steps_done, f"{secs:.1f}"])
     return "\n\n".join(

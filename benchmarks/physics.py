@@ -105,7 +105,7 @@ def main() -> None:
     measure_model("root in place (the previous default)", before, before_rows, [], speed_rule=False)
 
     # the rollout RMSE of the default model on its training data, root learned against in place
-    rmse = {key: evaluate(m, motions).mean_rmse_deg for key, m in (("in-place", before), ("learned", default))}
+    rmse = {key: evaluate(m, motions, goal="own").mean_rmse_deg for key, m in (("in-place", before), ("learned", default))}
 
     # 120 fps: 35_01, the only trial at that rate
     walk120 = read_amc(CMU35 / "35_01.amc", sk, fps=120, label="walk")

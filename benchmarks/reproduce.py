@@ -443,7 +443,7 @@ class Run:
 
     def fit(self, data: str, motions: Sequence[Any], seed: int, **kw: Any) -> tuple[Any, float]:
         """Train (once per data set, config and seed) and time it; ``data`` names the motions."""
-        config = TrainConfig(seed=seed, steps=self.settings.steps, **{"layers": REF, **kw})
+        config = TrainConfig(seed=seed, steps=self.settings.steps, **{"layers": REF, "dmp_type": "discrete", **kw})  # the thesis: discrete DMPs
         key = (data, config)
         if key not in self.cache:
             t = time.perf_counter()
@@ -503,7 +503,7 @@ def exp_resample(r: Run) -> None:
                 dm, _ = r.fit("walk", [walk], seed, model="aedmp", layers=layers, resample=frames)
                 key = (layers, frames or walk.n_frames)
                 recon.setdefault(key, []).append(recon_rmse(ae, walk)[0])
-                roll.setdefault(key, []).append(evaluate(dm, [walk]).mean_rmse_deg)
+                roll.setdefault(key, []).append(evaluate(dm, [walk], goal="own").mean_rmse_deg)
                 secs.setdefault(key, []).append(t)
     rows = [[",".join(map(str, k[0])), k[1], pm(recon[k]), pm(roll[k]), pm(secs[k], 1)] for k in recon]
     r.section(
@@ -565,7 +565,7 @@ def exp_integrated(r: Run) -> dict[int, Any]:
                 for kind in ("aedmp-observer", "aedmp"):
                     kw = {"noise": "masking", "noise_level": MASKING, "noise_input": "research"} if noise else {}
                     model, t = r.fit("walk", [walk], seed, model=kind, layers=layers, **kw)
-                    roll.setdefault((layers, noise, kind), []).append(evaluate(model, [walk]).mean_rmse_deg)
+                    roll.setdefault((layers, noise, kind), []).append(evaluate(model, [walk], goal="own").mean_rmse_deg)
                     secs.setdefault((layers, noise, kind), []).append(t)
                     if layers == REF and noise and kind == "aedmp":
                         dae[seed] = model
@@ -721,7 +721,7 @@ def exp_walk_run(r: Run) -> None:
     for seed in s.seeds:
         both, t = r.fit(name, wr, seed, resample=s.frames_8)
         for lab in ("walk", "run"):
-            scores = evaluate(both, [m for m in wr if m.label == lab]).motions
+            scores = evaluate(both, [m for m in wr if m.label == lab], goal="own").motions
             cols.setdefault(f"alone {lab}", []).append(float(np.mean([x.mean_rmse_deg for x in scores])))
         walk_g = both.generate_values("walk")
         run_g = both.generate_values("run", frames=s.frames_8)
@@ -789,7 +789,7 @@ def exp_sparsity(r: Run) -> None:
                 spreads.append(float(np.sqrt(np.mean(sd**2))))
             active.setdefault((mu, norm), []).append(counts)
             w = model.network.first_decoder_weight().detach().double().norm(dim=0).numpy()
-            for key, value in (("rmse", evaluate(model, wr).mean_rmse_deg), ("spread", float(np.mean(spreads))),
+            for key, value in (("rmse", evaluate(model, wr, goal="own").mean_rmse_deg), ("spread", float(np.mean(spreads))),
                                ("norm", float(w.mean())), ("norm dev", float(np.abs(w - 1).max())), ("secs", t)):
                 cols.setdefault((key, mu, norm), []).append(value)  # fmt: skip
     mean_pose = float(np.mean([per_channel(v, np.broadcast_to(np.concatenate(y).mean(axis=0), v.shape)).mean() for v in y]))

@@ -86,7 +86,7 @@ def child(spec: dict) -> dict:
     t0, cpu = time.perf_counter(), time.process_time()
     model = train([walk], TrainConfig(**config), progress=lambda e: seen.add(torch.get_num_threads()))
     seconds, cpu = time.perf_counter() - t0, time.process_time() - cpu
-    rmse = evaluate(model, [walk]).mean_rmse_deg
+    rmse = evaluate(model, [walk], goal="own").mean_rmse_deg
     return {
         "seconds": seconds, "cpu_seconds": cpu, "rmse_deg": rmse, "steps": int(getattr(model, "steps_done", 0)),
         "threads": sorted(seen), "default_threads": default_threads, "code": str(Path(mocapdmp.__file__).parent),

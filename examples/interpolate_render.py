@@ -24,7 +24,7 @@ def main() -> None:
     p.add_argument("--out", type=Path, default=Path("walk-to-run"))
     args = p.parse_args()
     motions = cmu_folder(args.cmu, asf=args.asf).read(args.fps)
-    model = train(motions, TrainConfig(rhythmic=True, n_bases=20, steps=args.steps))
+    model = train(motions, TrainConfig(dmp_type="rhythmic", n_bases=20, steps=args.steps))
     args.out.mkdir(exist_ok=True)
     result = interpolate_to_file(model, args.out / "walk-to-run.amc", from_label="walk", to_label="run",
                                  center=args.frames / 2, frames=args.frames, force=True)  # fmt: skip

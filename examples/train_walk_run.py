@@ -26,7 +26,7 @@ def main() -> None:
     # subject 35's walk and run trials by number; --labels-style ranges for other subjects
     motions = cmu_folder(args.cmu, asf=args.asf).read(args.fps)
 
-    model = train(motions, TrainConfig(rhythmic=True, n_bases=20, steps=args.steps))
+    model = train(motions, TrainConfig(dmp_type="rhythmic", n_bases=20, steps=args.steps))
     args.out.mkdir(exist_ok=True)
     save_model(model, args.out / "model.h5", force=True)
     result = evaluate(model, motions)

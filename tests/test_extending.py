@@ -42,7 +42,8 @@ def test_a_new_model_kind_works_everywhere(registered, walk, tmp_path):
     amc, asf = walk
     toy, plain = tmp_path / "toy.h5", tmp_path / "dmp.h5"
     for kind, path in (("toy-scaled", toy), ("dmp", plain)):
-        r = run("train", amc, "--asf", asf, "--fps", 30, "--label", "walk", "--model", kind, "--basis", 12, "--out", path)
+        r = run("train", amc, "--asf", asf, "--fps", 30, "--label", "walk", "--model", kind, "--basis", 12, "--dmp", "discrete",
+                "--out", path)  # fmt: skip
         assert r.exit_code == 0, r.stderr
     assert "toy-scaled" in run("train", "--help").stdout
     info = json.loads(run("info", toy, "--json").stdout)

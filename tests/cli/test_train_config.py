@@ -55,7 +55,7 @@ def test_info_config_is_a_config_file_that_reproduces_the_checkpoint(walk, tmp_p
     assert train(walk, first, "--model", "dmp", "--basis", 9, "--channels", "right-leg,lfemur", "--rhythmic").exit_code == 0
     r = run("info", first, "--config")
     assert r.exit_code == 0, r.stderr
-    assert "[dmp]\nbasis = 9\n" in r.stdout
+    assert "[dmp]\ntype = \"rhythmic\"\nbasis = 9\n" in r.stdout
     cfg = tmp_path / "again.toml"
     cfg.write_text(r.stdout)
     again = tmp_path / "again.h5"
