@@ -51,20 +51,29 @@ def label_rhythms(data: TrainingData, config: TrainConfig) -> dict[str, Rhythm |
     found: dict[str, tuple[tuple[np.ndarray, ...], float, np.ndarray]] = {}
     for lab in data.labels:
         seqs, dt = (tuple(lab.sequences), 1.0 / data.fps) if lab.sequences else (tuple(lab.demos), lab.dt)
-        periods = []
-        for name, y in zip(lab.names, seqs):
+        periods: list[float | None] = []
+        for y in seqs:
             if config.period is not None:
                 periods.append(float(config.period))
                 continue
             try:
                 periods.append(estimate_period(y, dt))
+            except DataError:
+                periods.append(None)
+                if config.dmp_type != "rhythmic":
+                    break
+        if None in periods:
+            if config.dmp_type != "rhythmic":
+                continue  # --dmp auto: a movement that does not repeat in every demonstration stays discrete
+            # --dmp rhythmic: a demonstration without a period of its own takes the one of all of them together
+            try:
+                pooled = estimate_period(lab.demos, lab.dt)
             except DataError as exc:
-                if config.dmp_type == "rhythmic":
-                    raise DataError(f"--dmp rhythmic: motion {name!r} of {lab.label!r}: {exc.message}; give --period "
-                                    "or use --dmp auto") from None  # fmt: skip
-                break
-        else:
-            found[lab.label] = (seqs, dt, np.array(periods))
+                name = lab.names[periods.index(None)]
+                raise DataError(f"--dmp rhythmic: motion {name!r} of {lab.label!r}: {exc.message}; give --period "
+                                "or use --dmp auto") from None  # fmt: skip
+            periods = [pooled if p is None else p for p in periods]
+        found[lab.label] = (seqs, dt, np.array(periods, dtype=np.float64))
     if not found:
         return out
     gauge = gauge_channel(data.channels, [(s, dt, p) for s, dt, p in found.values()])
