@@ -128,6 +128,16 @@ def main() -> None:
         demo = run_demo(tmp, steps=args.demo_steps, force=True, quick=True)
         times["demo"] = time.perf_counter() - t
     demo_rows = [[k, f"{v:.3f}"] for k, v in demo.measured.items() if ":" in k]
+    d = demo.measured
+    for what, label in (("generated walk", "walk"), ("walk to run", None)):
+        if f"{what}: root speed (m/s)" not in d:
+            verdicts.append(f"demo, {what}: NOT measured")
+            continue
+        skate = d[f"{what}: foot skating while in contact (m/s)"]
+        ok = d[f"{what}: frames more than 5 mm below the floor"] == 0 and (not np.isfinite(skate) or skate <= 0.25)
+        if label is not None:
+            ok = ok and abs(d[f"{what}: root speed (m/s)"] / d[f"training {label}s: root speed (m/s)"] - 1) <= 0.15
+        verdicts.append(f"demo, {what}: {'met' if ok else 'NOT met'}")
 
     total = time.perf_counter() - t0
     body = "\n\n".join(

@@ -175,13 +175,15 @@ CLEARANCE = 0.1
 
 
 def plant(motion: Motion) -> Motion:
-    """The root's height and travel from the legs: the lowest foot point of each frame on the floor, not sliding.
+    """The root's height and travel from the legs: the lowest foot point of each frame on the floor.
 
     With the root at the origin, the lowest of the foot points of frame
-    ``t`` is the stance point; the root moves by the opposite of that
-    point's step from ``t`` to ``t + 1`` (so in the world it stays where it
-    is), and its height puts the point :data:`CLEARANCE` above the floor
-    (``y = 0``).
+    ``t`` is the stance point. While it sweeps backwards the root moves
+    forwards (along Z) by as much, so in the world the point stays where it
+    is; while it does not (the synthetic legs are sums of sines, not a real
+    gait) the root waits rather than stepping back. Walks and runs thus
+    travel forwards only, with no sideways drift. The root's height puts the
+    point :data:`CLEARANCE` above the floor (``y = 0``).
     """
     sk = motion.skeleton
     col = sk.channel_index
@@ -194,8 +196,7 @@ def plant(motion: Motion) -> Motion:
     frames = np.arange(motion.n_frames)
     lowest = pts[frames, stance]
     step = pts[frames[1:], stance[:-1]] - pts[frames[:-1], stance[:-1]]
-    travel = np.concatenate([np.zeros((1, 3)), -np.cumsum(step, axis=0)])
-    values[:, col["root.TX"]] = travel[:, 0]
-    values[:, col["root.TZ"]] = travel[:, 2]
+    forward = np.concatenate([[0.0], np.cumsum(np.maximum(-step[:, 2], 0.0))])
+    values[:, col["root.TZ"]] = forward
     values[:, col["root.TY"]] = CLEARANCE - lowest[:, 1]
     return motion.replace(values=values)
