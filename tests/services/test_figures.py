@@ -124,3 +124,41 @@ def test_plot_and_render_cli(tiny, cmu35, tmp_path):
     assert r.exit_code == 0, r.stderr
     r = run("render", cmu35 / "30fps" / "35_02.amc", "--asf", cmu35 / "35.asf", "--fps", 30, "--out", tmp_path / "r.txt")
     assert r.exit_code == 1 and "expected .gif, .mp4 or .png" in r.stderr
+
+
+def test_render_views_differ_and_gif_plays_at_the_motion_rate(tiny, tmp_path):
+    """`--view 3d` draws another picture than the side view; a 30 fps GIF lasts as long as the motion."""
+    from PIL import Image
+
+    from mocapdmp.plots.render import _Scene, gif_durations
+
+    _, motions = tiny
+    short = motions[0].frames(0, 31)
+    side = render_to_file(short, tmp_path / "side.png", view="side").read_bytes()
+    three = render_to_file(short, tmp_path / "three.png", view="3d").read_bytes()
+    front = render_to_file(short, tmp_path / "front.png", view="front").read_bytes()
+    assert len({side, three, front}) == 3
+    gif = render_to_file(short, tmp_path / "a.gif")
+    with Image.open(gif) as im:
+        delays = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            delays.append(im.info["duration"])
+    assert len(delays) == 31 and sum(delays) == pytest.approx(31 * 1000 / 30, abs=10)  # 30 fps, not 33
+    assert gif_durations(3, 30) == [30, 40, 30]  # whole centiseconds averaging 33.3 ms
+    # 3D axes are equal: the same span along every axis, in a cubic box
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mocapdmp.core.kinematics import forward_kinematics
+
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    scene = _Scene(fig, [forward_kinematics(short)], "3d", set(), (), [ax])
+    scene.draw(10)
+    spans = [np.ptp(lim) for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
+    assert spans == pytest.approx([spans[0]] * 3)
+    np.testing.assert_allclose(ax.get_box_aspect() / ax.get_box_aspect()[0], 1.0)
+    plt.close(fig)
