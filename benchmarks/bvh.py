@@ -25,10 +25,9 @@ the services the commands call:
    model, read back from the file: its hierarchy against the training
    data's, its frame rate, and its lowest foot point (``feet(skeleton)``:
    ankle, toes, toe tip; forward kinematics) against the source's floor,
-   the lowest foot point of the training motions. No ground correction is
-   applied (that is the believable-motion issue's). For the issue that
-   makes root travel the default, the same from one model with
-   ``--root learned`` (the hips' height modelled) on the first fold's data.
+   the lowest foot point of the training motions; as the command does, with
+   the root's travel and the contact correction on (the defaults), and the
+   raw output (``--contacts off``) beside it.
 
 Writes the section ``bvh`` of docs/benchmarks.md. About 6 x the time of one
 default training on 15 motions (about 40 s each on 2 quiet cores).
@@ -135,10 +134,10 @@ def training_data(style: str, tmp: Path):
     return read_dataset(data).motions
 
 
-def generated(model, motions, label: str, out: Path) -> dict[str, object]:
+def generated(model, motions, label: str, out: Path, *, contacts: bool = True) -> dict[str, object]:
     """``generate --movement LABEL --out X.bvh``, read back: hierarchy, fps, the lowest foot point against the floor."""
     floor = floor_of(motions)
-    generate_to_file(model, out, label=label)
+    generate_to_file(model, out, label=label, contacts=contacts)
     raw = read_bvh_raw(out)
     back = read_bvh(out)
     pose = forward_kinematics(back)
@@ -205,9 +204,10 @@ def main() -> None:
             folds.append(fold(style, args.steps, Path(tmp)))
             print(f"# {style}: trained in {folds[-1]['seconds']:.0f} s", flush=True)
         motions = training_data(args.styles[0], Path(tmp))
-        learned = train(motions, TrainConfig(steps=args.steps, root="learned"))
+        raw = train(motions, TrainConfig(steps=args.steps))
         travel = {
-            label: generated(learned, motions, label, Path(tmp) / f"{label}-learned.bvh") for label in ("walk", "run")
+            label: generated(raw, motions, label, Path(tmp) / f"{label}-raw.bvh", contacts=False)
+            for label in ("walk", "run")
         }
     total = time.perf_counter() - start
     body = report(rt, folds, travel, args.steps, total, threads)
@@ -245,7 +245,7 @@ def report(
             gen_rows.append([f["style"], label, g["frames"], f"{g['fps']:g}", "yes" if g["hierarchy"] else "NO",
                              f"{g['floor_cm']:.2f}", f"{g['below_mm']:.1f}", g["frames_below_5mm"]])  # fmt: skip
     for label, g in travel.items():
-        gen_rows.append([f"{folds[0]['style']}, `--root learned`", label, g["frames"], f"{g['fps']:g}",
+        gen_rows.append([f"{folds[0]['style']}, raw (`--contacts off`)", label, g["frames"], f"{g['fps']:g}",
                          "yes" if g["hierarchy"] else "NO", f"{g['floor_cm']:.2f}", f"{g['below_mm']:.1f}",
                          g["frames_below_5mm"]])  # fmt: skip
     worst = max(g["below_mm"] for f in folds for g in f["generated"].values())  # type: ignore[union-attr]
@@ -275,7 +275,8 @@ def report(
         f"**Generation.** `generate --movement walk|run --out X.bvh` from each fold's model, read back from the "
         f"file; the floor is the lowest foot point (ankle, toes, toe tip: `feet(skeleton)`) of the training "
         f"motions; \"below\" is how far the generated motion's lowest foot point goes under it (negative: "
-        f"it stays above). The raw model output: no ground correction is applied.",
+        f"it stays above). As `generate` writes it (root travel and contact correction on, the defaults); the "
+        f"last rows are the raw model output of the first fold (`--contacts off`).",
         table(["model without", "movement", "frames", "fps", "source hierarchy", "floor (cm)",
                "lowest foot below the floor (mm)", "frames > 5 mm below"], gen_rows),  # fmt: skip
         f"Worst of the default models: {worst:.1f} mm below the floor (target: at most 5 mm).",

@@ -16,6 +16,12 @@ from pathlib import Path
 
 import pytest
 
+# The commands' rich consoles take their width when first made, which may be
+# while another test module is collected: the same wide width for all (the
+# CLI helpers invoke with COLUMNS=200 too), so that tables do not wrap
+# differently with the order tests run in.
+os.environ["COLUMNS"] = "200"
+
 from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 

@@ -6,6 +6,9 @@ is the shared subject-35 folder, ``bandai1`` the shared Bandai-Namco BVH
 folder, and ``mocapdmp fetch-cmu`` downloads from a local mirror of the
 CMU one (``MOCAPDMP_CMU_URL``). The two set-up commands of the
 README (``pip install ...``) are CI's own job and are not rerun here.
+Trainings are bounded to a few steps (``MOCAPDMP_MAX_STEPS``): this
+checks that the commands work as written; how well they train is
+benchmarks/' job.
 """
 
 from __future__ import annotations
@@ -109,7 +112,7 @@ def mirror(cmu35):
 def test_every_command_runs(doc, cmu35, bandai1, mirror, tmp_path):
     (tmp_path / "cmu35").symlink_to(cmu35)
     (tmp_path / "bandai1").symlink_to(bandai1)
-    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120"}
+    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30"}
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
     for line, language, code in blocks(ROOT / doc):
         cmd = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]

@@ -259,3 +259,16 @@ def test_mismatched_channels(walk_short, tiny_skeleton, tiny_amc):
         train([walk_short, other], TrainConfig(**TINY))
     with pytest.raises(DataError, match="no motions"):
         train([], TrainConfig(**TINY))
+
+
+def test_max_steps_environment_bounds_every_training(walk_short, monkeypatch):
+    """MOCAPDMP_MAX_STEPS (the docs test's bound) caps config.steps; a bad value is a ConfigError."""
+    from mocapdmp.core import ConfigError
+    from mocapdmp.services import train
+
+    monkeypatch.setenv("MOCAPDMP_MAX_STEPS", "7")
+    model = train([walk_short], TrainConfig(model="ae", optimizer="adam", plateau=0, **TINY))
+    assert model.steps_done == 7 and len(model.history["total"]) == 7 and model.config.steps == 7
+    monkeypatch.setenv("MOCAPDMP_MAX_STEPS", "many")
+    with pytest.raises(ConfigError, match="MOCAPDMP_MAX_STEPS must be a whole number"):
+        train([walk_short], TrainConfig(model="ae", **TINY))

@@ -35,6 +35,19 @@ class TrainResult:
         return bool(getattr(self.model, "interrupted", False))
 
 
+def max_steps() -> int | None:
+    """The bound ``MOCAPDMP_MAX_STEPS`` puts on training steps, if set (see :func:`train`)."""
+    import os
+
+    value = os.environ.get("MOCAPDMP_MAX_STEPS", "").strip()
+    if not value:
+        return None
+    try:
+        return max(int(value), 0)
+    except ValueError:
+        raise ConfigError(f"MOCAPDMP_MAX_STEPS must be a whole number of steps, got {value!r}") from None
+
+
 def train(
     data: Dataset | Sequence[Motion],
     config: TrainConfig,
@@ -56,6 +69,11 @@ def train(
     resume
         A model of the same kind to continue training (``config.steps`` more steps).
 
+    The environment variable ``MOCAPDMP_MAX_STEPS`` (unset in normal use)
+    bounds ``config.steps`` of every training: the test suite runs every
+    command of the documentation as written with it, to check that the
+    commands work, not how well they train (that is benchmarks/).
+
     Returns
     -------
     Model
@@ -65,6 +83,7 @@ def train(
     from ..models.rootmotion import DERIVED
 
     motions = data.motions if isinstance(data, Dataset) else tuple(data)
+    config = config.replace(steps=min(config.steps, max_steps())) if max_steps() is not None else config
     if resume is not None:
         config = config.replace(channels=resume.selection) if not config.channels else config
     # the root's travel gets DMPs of its own (models.physics), not channels of the model, unless a model
