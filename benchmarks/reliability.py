@@ -135,10 +135,10 @@ FAULTS: list[tuple[str, str, list[str]]] = [
     ),
     (
         "Any input file at all (fuzzing)",
-        "The AMC, ASF and HDF5 readers raise only mocapdmp's own errors, one line each (a few seconds in the "
+        "The AMC, ASF, BVH and HDF5 readers raise only mocapdmp's own errors, one line each (a few seconds in the "
         "suite; `MOCAPDMP_FUZZ_SECONDS=60` for a longer run).",
         ["tests/test_fuzz.py::test_fuzz_amc", "tests/test_fuzz.py::test_fuzz_amc_file_reader",
-         "tests/test_fuzz.py::test_fuzz_asf", "tests/test_fuzz.py::test_fuzz_hdf5"],
+         "tests/test_fuzz.py::test_fuzz_asf", "tests/test_fuzz.py::test_fuzz_bvh", "tests/test_fuzz.py::test_fuzz_hdf5"],
     ),
     (
         "An unexpected error, a full disk, no memory",

@@ -107,6 +107,28 @@ def test_fuzz_amc_file_reader(tmp_path):
     assert fuzz_for(SECONDS / 2, one, examples) > 0
 
 
+# --- BVH ---------------------------------------------------------------------
+
+BVH_PIECES = [b"ROOT", b"JOINT", b"End Site", b"OFFSET", b"CHANNELS", b"MOTION", b"Frames:", b"Frame Time:", b"{", b"}",
+              b"6", b"0", b"-1", b"nan", b"inf", b"1e999", b"Xrotation", b"Qrotation", b"\t", b"\r\n", b"\xef\xbb\xbf"]  # fmt: skip
+
+
+def test_fuzz_bvh():
+    """BVH near misses (of a hand-written file with every convention) and random bytes: a motion or our error."""
+    from mocapdmp.io import parse_bvh
+
+    base = (DATA / "conventions.bvh").read_bytes()
+    examples: list[int] = []
+
+    @FUZZ
+    @given(st.one_of(mutated(base), st.binary(max_size=300), st.lists(st.sampled_from(BVH_PIECES), max_size=40).map(b" ".join)))
+    def one(data: bytes) -> None:
+        examples.append(1)
+        only_our_errors(lambda: parse_bvh(data, path="fuzz.bvh"))
+
+    assert fuzz_for(SECONDS, one, examples) > 0
+
+
 # --- ASF ---------------------------------------------------------------------
 
 ASF_PIECES = [
