@@ -96,7 +96,8 @@ class TrainConfig:
     # DMP
     dmp_type: str = setting("auto", "DMP of each movement: rhythmic (a limit cycle: walks on for any number of cycles, "
                             "started at the phase of the state it starts from), discrete, or auto: rhythmic for a "
-                            "movement whose every demonstration repeats, discrete otherwise. --rhythmic is "
+                            "movement whose every demonstration repeats (discrete throughout where every movement "
+                            "has one demonstration), discrete otherwise. --rhythmic is "
                             "--dmp rhythmic.", section="dmp", key="type", cli="--dmp", choices=DMP_TYPES)  # fmt: skip
     n_bases: int | None = setting(None, "Basis functions per DMP (default: 40 for a discrete DMP, 20 per cycle for a "
                                   "rhythmic one).", section="dmp", key="basis", cli="--basis", metavar="N", min=1)  # fmt: skip

@@ -3,13 +3,20 @@
 A gait is periodic, and its recordings start anywhere in the cycle and at
 slightly different cadences. With ``--dmp auto`` (the default) a movement
 whose every demonstration repeats (:func:`mocapdmp.dmp.estimate_period`
-finds a period in each) gets a rhythmic DMP, fitted to the demonstrations at
-their own lengths, each at its own period and start phase
+finds a period in each) gets a rhythmic DMP, fitted to the demonstrations
+at their own lengths, each at its own period and start phase
 (:func:`mocapdmp.dmp.align_phases`, in joint space, before any encoding).
 Every movement's phases share one gauge: phase 0 is where the fundamental
 of one channel (the joint angle that swings most in all of them) peaks, so
 the walk's phase 0 and the run's are the same point of the stride and
 blends of them line up.
+
+One demonstration is different: the forcing term is that demonstration,
+which a discrete DMP reproduces far better (35_01: 0.3 against 2.2
+degrees), and there are no start phases to align. So ``auto`` is
+discrete throughout for a model whose every movement has one
+demonstration; as soon as one movement has several, every movement that
+repeats is rhythmic (so that they blend).
 
 What a rhythmic movement keeps beside its DMP (:func:`movement_extras`):
 the distribution of its demonstrations' parameters (for ``generate
@@ -47,6 +54,9 @@ def label_rhythms(data: TrainingData, config: TrainConfig) -> dict[str, Rhythm |
     """Each movement's :class:`Rhythm`, or None where its DMP is discrete (see the module docstring)."""
     out: dict[str, Rhythm | None] = {lab.label: None for lab in data.labels}
     if config.dmp_type == "discrete":
+        return out
+    if config.dmp_type == "auto" and all(len(lab.names) < 2 for lab in data.labels):
+        # one demonstration per movement: a discrete DMP reproduces it (35_01: 0.3 against 2.2 degrees)
         return out
     found: dict[str, tuple[tuple[np.ndarray, ...], float, np.ndarray]] = {}
     for lab in data.labels:
