@@ -24,6 +24,16 @@ def test_prepare_groups_labels_and_resamples(cmu35_30fps):
     assert fixed.demos.shape[1] == 50
 
 
+def test_only_resampled_movements_say_so(cmu35_30fps):
+    """Rhythmic movements are fitted at the demonstrations' own lengths: no note that they were resampled."""
+    walks = [cmu35_30fps[n] for n in (1, 2, 3)]
+    rhythmic = train(walks, TrainConfig(model="dmp", n_bases=10))
+    assert type(rhythmic.movement("walk").dmp).__name__ == "RhythmicDMP"
+    assert not any("resampled to" in n for n in rhythmic.notes)
+    discrete = train(walks, TrainConfig(model="dmp", n_bases=10, dmp_type="discrete"))
+    assert any(n.startswith("walk: 3 demonstrations resampled to") for n in discrete.notes)
+
+
 def test_train_save_load_bit_for_bit(walk_120, tmp_path):
     model = train([walk_120], TrainConfig(model="dmp", n_bases=20))
     path = save_model(model, tmp_path / "m.h5")

@@ -219,6 +219,11 @@ def _bvh_channels(channels: Sequence[str], motions: Sequence[Motion], skeleton: 
     return tuple(c for c in skeleton.channels if c in chosen)
 
 
+def resample_note(label: str, count: int, frames: int) -> str:
+    """The note :func:`prepare` adds when a label's demonstrations are resampled to one length."""
+    return f"{label}: {count} demonstrations resampled to {frames} frames"
+
+
 def prepare(
     motions: Sequence[Motion], config: TrainConfig, *, coding: RotationCoding | None = None, root_channels: bool = False
 ) -> TrainingData:
@@ -312,7 +317,7 @@ def prepare(
         else:
             fill = np.zeros(0)
         if any(length != n for length in lengths):
-            notes.append(f"{label}: {len(group)} demonstrations resampled to {n} frames")
+            notes.append(resample_note(label, len(group), n))
         # at the default length the demonstrations keep the source frame rate
         dt = 1.0 / fps if config.resample is None else duration / (n - 1)
         labels.append(

@@ -20,6 +20,8 @@ from ..io import read_checkpoint, write_checkpoint
 from ..io.atomic import check_writable, deferred_interrupts
 from ..core.skeleton import is_rotation
 from ..models import Model, TrainConfig, model_class, model_from_checkpoint, prepare
+from ..dmp import RhythmicDMP
+from ..models.data import resample_note
 from ..models.generation import Blend, GoalSolution, State, blend, last_pose, solve_goal, start_state
 from ..models.physics import PhysicsReport
 
@@ -93,7 +95,13 @@ def train(
     model = model_class(config.model).train(prepared, config, progress, resume)
     grounding, notes = learn_grounding(motions, prepared, model, config if not legacy else config.replace(root="in-place"))
     model.grounding = grounding
-    model.notes = prepared.notes + notes
+    # a rhythmic movement is fitted to its demonstrations at their own lengths: no resampling to note
+    rhythmic = {
+        resample_note(lab.label, len(lab.names), lab.demos.shape[1])
+        for lab in prepared.labels
+        if lab.label in model.movements and isinstance(model.movements[lab.label].dmp, RhythmicDMP)
+    }
+    model.notes = tuple(n for n in prepared.notes if n not in rhythmic) + tuple(notes)
     model.training_frames = prepared.frames  # for the reconstruction baselines (nearest, pca, mean)
     model.coding = prepared.coding  # BVH: how the channels code the joints' rotations
     return model
