@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -222,7 +223,11 @@ def main() -> None:
         proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *test_ids()], cwd=ROOT,
                               capture_output=True, text=True)  # fmt: skip
         summary = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else proc.stderr.strip()[-200:]
-        outcome = f"Last run of these tests: {dt.date.today().isoformat()}, `{summary.strip('= ')}`."
+        from _report import machine  # noqa: PLC0415 - the tests load this module without benchmarks/ on the path
+
+        fuzz = os.environ.get("MOCAPDMP_FUZZ_SECONDS", "1")
+        outcome = (f"Last run of these tests: {dt.date.today().isoformat()}, {machine()}, each fuzz test for "
+                   f"{fuzz} s (`MOCAPDMP_FUZZ_SECONDS={fuzz}`): `{summary.strip('= ')}`.")  # fmt: skip
     elif DOC.exists() and "Last run of these tests" in DOC.read_text():
         outcome = DOC.read_text().rstrip().rsplit("\n", 1)[-1]
     DOC.write_text(render(outcome))
