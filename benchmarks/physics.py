@@ -1,9 +1,9 @@
 """Feet and floor: penetration, float, foot skating and root speed of source trials, raw and corrected models.
 
 The 12 trials of the issue (walks 35_01-06, runs 35_17, 35_19-23, 30 fps)
-with a default ``train`` (AE-DMP, discrete, root learned), the README's
-rhythmic model (``--rhythmic --basis 20``) and the previous default (root in
-place); 35_01 at 120 fps (the only 120 fps trial: a walk) with a default
+with a default ``train`` (AE-DMP, ``--dmp auto``: rhythmic for these walks
+and runs, root learned), the README's rhythmic model (``--rhythmic --basis
+20``), the previous default (root in place) and discrete DMPs; 35_01 at 120 fps (the only 120 fps trial: a walk) with a default
 ``train``; and the README's demo on its synthetic data. Each output is
 measured raw (``--contacts off``) and corrected (the default), against the
 floor its model learned (:mod:`mocapdmp.core.contacts`).
@@ -106,6 +106,12 @@ def main() -> None:
 
     # the rollout RMSE of the default model on its training data, root learned against in place
     rmse = {key: evaluate(m, motions, goal="own").mean_rmse_deg for key, m in (("in-place", before), ("learned", default))}
+    # the default before the generalisation issue: discrete DMPs over time-normalised demonstrations
+    discrete = timed("discrete", TrainConfig(steps=args.steps, dmp_type="discrete"), motions)
+    rmse["discrete"] = evaluate(discrete, motions, goal="own").mean_rmse_deg
+    rmse_ok = rmse["learned"] <= 1.1 * rmse["in-place"]
+    verdicts.append(f"rollout RMSE on the training trials, root learned against in place (at most +10%): "
+                    f"{'met' if rmse_ok else 'NOT met'}")  # fmt: skip
 
     # 120 fps: 35_01, the only trial at that rate
     walk120 = read_amc(CMU35 / "35_01.amc", sk, fps=120, label="walk")
@@ -154,8 +160,8 @@ def main() -> None:
             f"{PENETRATION_TOLERANCE * 1000:.0f} mm under it; float is the median height of the lowest foot point "
             "above its rest height; root speed is the horizontal path length of the root over the duration. "
             "*Raw* is `--contacts off`, *corrected* the default. A discrete DMP stretched to 150 frames is slowed "
-            "down (a 41-frame run by 3.7), and its travel with it: the speed rule applies at each movement's own "
-            "length.",
+            "down, and its travel with it (a rhythmic one runs more cycles instead): the speed rule applies at each "
+            "movement's own length.",
             table(HEADER, rows),
             "35_01 at 120 fps, a default `train` on it alone (a walk; there is no 120 fps run):",
             table(HEADER, rows120),
@@ -164,7 +170,10 @@ def main() -> None:
             table(HEADER, before_rows),
             f"Rollout RMSE of the default model on its 12 training trials (free rollout, mean over trials of the mean "
             f"over the 50 angle channels): root in place {rmse['in-place']:.3f} degrees, root learned "
-            f"{rmse['learned']:.3f} degrees (the travel has DMPs of its own; the joint angles are learned as before).",
+            f"{rmse['learned']:.3f} degrees (the travel has DMPs of its own; the joint angles are learned as before). "
+            f"With discrete DMPs over the time-normalised trials (`--dmp discrete`, the default before phase-aligned "
+            f"rhythmic DMPs) it is {rmse['discrete']:.3f} degrees on these training trials, which that model fits "
+            f"more closely and generalises from worse (unseen trials: the generalisation section).",
             f"The correction (lift and foot lock with two-bone IK) takes {correction_ms:.0f} ms for the 150-frame "
             "walk -> run.",
             "The README's demo (`mocapdmp demo`, synthetic walks and runs, rhythmic AE-DMP), corrected outputs:",
