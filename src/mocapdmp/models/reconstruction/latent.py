@@ -70,7 +70,7 @@ class LatentOptions:
     """
 
     dmp: str = "model"
-    prior: float = 10.0
+    prior: float = 30.0  # chosen on the validation walks 35_31, 35_32 (benchmarks/tune_latent.py)
     weights: float = 1.0
     harmonics: int = 4
     residual_ridge: float = 0.3
