@@ -31,6 +31,7 @@ from mocapdmp.core import resample_values
 from mocapdmp.io import read_amc, read_asf
 from mocapdmp.models import TrainConfig
 from mocapdmp.models.data import model_values
+from mocapdmp.models.neural import NeuralModel
 from mocapdmp.services import evaluate, train
 
 WALKS = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 28, 30, 31, 32, 33, 34]
@@ -68,7 +69,7 @@ def part1(walk, steps: int) -> tuple[str, dict[str, float]]:
             model, secs = timed_train([walk], TrainConfig(resample=frames, **kw))
             score = evaluate(model, [walk], goal="own").motions[0]
             recon = ""
-            if model.kind != "pca-dmp" and hasattr(model, "net"):
+            if isinstance(model, NeuralModel):  # the autoencoder alone: its reconstruction
                 m = walk.resample(fps=model.movement("walk").fps)
                 v = model_values(m, model.channels)
                 recon = f"{rmse_per_channel(model.autoencode(v), v).mean():.3f}"
