@@ -111,3 +111,13 @@ def tiny_skeleton(tiny_asf: Path):  # type: ignore[no-untyped-def]
     from mocapdmp.io import read_asf
 
     return read_asf(tiny_asf)
+
+
+LONGEST_FIRST = ("tests/test_docs.py::test_every_command_runs",)
+"""Tests that take far longer than the rest (every command of a document, in order)."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the longest tests first, so that with ``-n auto`` the others fill the remaining workers around them."""
+    first = [item for item in items if item.nodeid.startswith(LONGEST_FIRST)]
+    items[:] = first + [item for item in items if item not in first]
