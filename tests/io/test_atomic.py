@@ -12,6 +12,14 @@ from mocapdmp.io import atomic_path
 from mocapdmp.io.atomic import deferred_interrupts
 
 
+@pytest.fixture(autouse=True)
+def sigint_as_in_a_terminal():  # type: ignore[no-untyped-def]
+    """Python's own SIGINT handler, whatever the suite inherited (a background job's SIGINT is ignored)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def write_with_ctrl_c(path, times: int, **kwargs) -> None:  # type: ignore[no-untyped-def]
     with atomic_path(path, force=True, **kwargs) as tmp:
         tmp.write_text("new")
