@@ -105,14 +105,3 @@ class DownloadError(MocapDmpError):
 
 class Interrupted(MocapDmpError):
     """A long operation was stopped by the user; what it had done was saved."""
-
-
-def expect_type(value: object, expected: type | tuple[type, ...], what: str) -> None:
-    """Raise :class:`ConfigError` quoting the value and its type if it is not ``expected``."""
-    if not isinstance(value, expected):
-        names = (
-            expected.__name__
-            if isinstance(expected, type)
-            else " or ".join(t.__name__ for t in expected)
-        )
-        raise ConfigError(f"{what} must be {names}, got {value!r} of type {type(value).__name__}")
