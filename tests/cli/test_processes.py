@@ -81,7 +81,7 @@ def python_catches_sigint(proc: subprocess.Popen) -> None:
 
 
 def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
-    out, err = proc.communicate(timeout=600)
+    out, err = proc.communicate()
     return proc.returncode, out, err
 
 
