@@ -68,3 +68,24 @@ def test_model_commands_still_find_their_services():
 
     for name in services.__all__:
         assert callable(getattr(services, name)) or isinstance(getattr(services, name), type), name
+
+
+def test_every_command_is_listed_with_the_module_that_defines_it():
+    """``COMMANDS`` names each command of the full app, in help order, with its module (a command line loads only that one)."""
+    from mocapdmp.cli import app
+    from mocapdmp.cli.commands import COMMANDS
+
+    registered = [(info.name, info.callback.__module__.rsplit(".", 1)[1]) for info in app.registered_commands]
+    assert registered == list(COMMANDS.items())
+
+
+def test_a_command_line_imports_only_the_module_of_its_command(tmp_path):
+    """``mocapdmp import-amc`` imports none of the model, training, demo or figure command modules."""
+    from .helpers import DATA
+
+    probe = PROBE.replace("atexit.register(report)", "atexit.register(lambda: sys.stderr.write('CLI ' + ' '.join(sorted(m for m in sys.modules if m.startswith('mocapdmp.cli.'))) + chr(10)))")
+    argv = ["import-amc", str(DATA / "tiny.amc"), "--asf", str(DATA / "tiny.asf"), "--fps", "30", "--out", str(tmp_path / "d.h5")]
+    proc = subprocess.run([sys.executable, "-c", probe, *argv], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    loaded = proc.stderr.split("CLI ", 1)[1].split("\n", 1)[0].split()
+    assert loaded == ["mocapdmp.cli._common", "mocapdmp.cli.commands", "mocapdmp.cli.help"]

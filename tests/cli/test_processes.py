@@ -140,7 +140,7 @@ SWALLOW = "try:\n        return _original(*args, **kwargs)\n    except KeyboardI
     [
         ("start-up: importing typer", HOOK.format(module="typer")),
         ("start-up: importing numpy", HOOK.format(module="numpy")),
-        ("typer parsing the options", HOOK.format(module="typer._adapters")),
+        ("typer parsing the options", WRAP.format(module="typer._click.core", name="Parameter.process_value", times=1, swallow="")),
         ("the command: importing h5py", HOOK.format(module="h5py")),
         ("the command: parsing the AMC", WRAP.format(module="mocapdmp.io.amc", name="_parse_block", times=1, swallow="")),
         ("the HDF5 write", WRAP.format(module="mocapdmp.io.hdf5", name="write_motion", times=1, swallow="")),

@@ -27,7 +27,7 @@ def test_round_trip_and_attributes(two, tmp_path, tiny_asf):
         g = f["motions/tiny"]
         assert g.attrs["fps"] == 30 and g.attrs["label"] == "walk" and g.attrs["angle_unit"] == "deg"
         assert g.attrs["source_sha256"] == a.source_sha256
-        assert g["values"].compression == "gzip" and g["values"].chunks[1] == 10
+        assert g["values"].fletcher32 and g["values"].compression is None and g["values"].chunks[1] == 10
         assert f["skeleton/bones"]["name"][1] == b"lfemur"
     d = read_dataset(path)
     assert d.names == ("tiny", "b")

@@ -15,7 +15,7 @@ from mocapdmp.core.rotations import rotation_coding
 from mocapdmp.io import add_motions, read_amc, read_bvh, read_checkpoint, read_dataset, write_checkpoint
 from mocapdmp.io.bvh import format_bvh_hierarchy, parse_bvh, read_bvh_raw, write_bvh
 from mocapdmp.io.checkpoint import CHECKPOINT_SCHEMA
-from mocapdmp.io.hdf5 import DATASET_SCHEMA, UPGRADES
+from mocapdmp.io.hdf5 import DATASET_SCHEMA, UPGRADES, array_digest
 from mocapdmp.services.dataset import import_bvh, read_bvh_motion
 
 from ..helpers import DATA
@@ -182,7 +182,9 @@ def test_checkpoint_keeps_the_rotation_coding(bandai1, tmp_path):
     np.testing.assert_array_equal(back.coding.reference, coding.reference)
     assert read_dataset(path).motions[0].skeleton.same_structure(sk)
 
-    with h5py.File(path, "a") as f:
-        f["coding/reference"][0] = [2.0, 0.0, 0.0, 0.0]
+    with h5py.File(path, "a") as f:  # a writer that stores a wrong value with its digest
+        ref = f["coding/reference"]
+        ref[0] = [2.0, 0.0, 0.0, 0.0]
+        ref.attrs["sha256"] = array_digest(ref[()])
     with pytest.raises(FileFormatError, match="unit quaternions"):
         read_checkpoint(path)

@@ -73,11 +73,11 @@ def flip(path: Path, dataset: str, at: int = 8) -> Path:
 
 
 def test_flipped_bytes_are_detected(dataset_file, checkpoint_file, tmp_path):
-    flip(dataset_file, "motions/tiny/values")
-    with pytest.raises(FileFormatError, match=r"d.h5: damaged: /motions/tiny/values cannot be read back \(its checksum"):
+    flip(dataset_file, "motions/tiny/values")  # 0x00 -> 0xFF, which Fletcher-32 cannot see: the values' SHA-256 does
+    with pytest.raises(FileFormatError, match=r"d.h5: damaged: /motions/tiny/values does not match its SHA-256"):
         read_dataset(dataset_file)
     r = run("info", dataset_file)
-    assert r.exit_code == 1 and r.stderr.count("\n") == 1 and "checksum" in r.stderr and "Traceback" not in r.stderr
+    assert r.exit_code == 1 and r.stderr.count("\n") == 1 and "SHA-256" in r.stderr and "Traceback" not in r.stderr
     ckpt = shutil.copy(checkpoint_file, tmp_path / "c.h5")
     with h5py.File(ckpt) as f:
         key = next(f"movements/walk/{k}" for k in f["movements/walk"] if f["movements/walk"][k].dtype.kind == "f")

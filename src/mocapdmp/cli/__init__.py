@@ -3,14 +3,19 @@
 Ctrl-C while the command starts (importing typer, numpy, h5py, which the
 console script does when it imports this package) ends in one line and exit
 code 130, like Ctrl-C anywhere else, instead of a traceback.
+
+``mocapdmp.cli.app`` is the Typer application with every command (for
+``typer.testing.CliRunner`` and for embedding); the console script imports
+only the module of the command it runs (see :mod:`mocapdmp.cli.commands`).
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 try:
-    from .app import app, run
+    from .commands import run
 except KeyboardInterrupt:
     sys.stderr.write("error: interrupted; no file was changed\n")
     raise SystemExit(130) from None
@@ -37,6 +42,14 @@ def main() -> None:
         import signal
 
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "app":
+        from .commands import full_app
+
+        return full_app()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 __all__ = ["app", "main"]

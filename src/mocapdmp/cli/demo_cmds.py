@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from ._common import command, say
-from .app import ForceOption, app
+from .commands import ForceOption, app
 from .models_cmds import ContactsOption, contacts_on
 
 

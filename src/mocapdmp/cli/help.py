@@ -12,8 +12,8 @@ built, so a kind registered at run time is listed too.
 
 from __future__ import annotations
 
-from pathlib import Path
-from typing import Any, get_args, get_origin
+import copy
+from typing import Any
 
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperOption
@@ -21,11 +21,15 @@ from typer.core import TyperArgument, TyperCommand, TyperOption
 from ..models.reconstruction.registry import METHODS
 from ..models.registry import model_kinds
 
-_BY_TYPE = {int: "N", float: "NUMBER", str: "TEXT", Path: "PATH"}
+# click parameter types by name, and the metavar an option of that type shows
+_BY_TYPE = {"integer": "N", "integer range": "N", "float": "NUMBER", "float range": "NUMBER", "text": "TEXT", "str": "TEXT", "path": "PATH"}
 
 
-def _no_type(ctx: Any) -> None:
-    return None
+def _untyped(param_type: Any) -> Any:
+    """A copy of a click parameter type that shows no type in help (the argument's metavar says it)."""
+    shown = copy.copy(param_type)
+    shown.get_metavar = lambda *args, **kwargs: ""
+    return shown
 
 
 class Command(TyperCommand):
@@ -39,26 +43,17 @@ class Command(TyperCommand):
                 if p.help and token in p.help:
                     p.help = p.help.replace(token, text)
             if isinstance(p, TyperArgument):
-                label = p.metavar or p.name.upper()
+                label = p.metavar or (p.name or "").upper()
                 if p.nargs != 1 and not label.endswith("..."):
                     label += "..."
                 p.metavar = label
-                p.display_type_rich = _no_type  # type: ignore[method-assign]
-                p._usage_display_name = lambda label=label: label  # type: ignore[method-assign]
+                p.type = _untyped(p.type)
+                p.get_usage_pieces = lambda ctx, label=label: [label]  # type: ignore[method-assign]
             elif isinstance(p, TyperOption):
                 if p.is_flag:
-                    p.display_type_rich = _no_type  # type: ignore[method-assign]
                     p.show_default = False
                 elif p.metavar is None:
-                    annotation = getattr(p.type_descriptor, "annotation", None)
-                    args = get_args(annotation) if get_origin(annotation) is list else ()
-                    p.metavar = _BY_TYPE.get(args[0] if args else annotation, "VALUE")
-
-    def get_help_option(self, ctx: Any) -> Any:
-        option = super().get_help_option(ctx)
-        if option is not None:
-            option.display_type_rich = _no_type
-        return option
+                    p.metavar = _BY_TYPE.get(getattr(p.type, "name", ""), "VALUE")
 
 
 def use_metavar_help(app: typer.Typer) -> None:

@@ -10,7 +10,7 @@ import typer
 from ..core.options import split_pairs
 from ..models.reconstruction import DEFAULT_METHOD
 from ._common import command, err, out, print_json
-from .app import ForceOption, app
+from .commands import ForceOption, app
 
 InputsArg = Annotated[
     list[str], typer.Argument(help="Dataset files (DATA.h5, DATA.h5:MOTION), AMC files or BVH files.", show_default=False)

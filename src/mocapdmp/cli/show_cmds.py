@@ -8,7 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from ._common import command, out
-from .app import ForceOption, app
+from .commands import ForceOption, app
 from .models_cmds import AsfOption, FpsInOption, split_names
 
 

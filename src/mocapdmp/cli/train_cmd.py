@@ -20,7 +20,7 @@ from ..core.errors import ConfigError
 from ..core.options import coerce, optional_inner, split_pairs
 from ..models.config import ALIASES, Alias, Setting, TrainConfig
 from ._common import command, err, out
-from .app import ForceOption, app
+from .commands import ForceOption, app
 from .models_cmds import AsfOption, FpsInOption, InputsArg, show_notes, split_names
 
 PREFIX = "set_"

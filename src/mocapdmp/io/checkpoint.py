@@ -59,6 +59,7 @@ from .hdf5 import (
     read_skeleton,
     read_strings,
     read_text,
+    write_array,
     write_header,
     write_motion,
     write_skeleton,
@@ -87,7 +88,7 @@ def _write_arrays(g: h5py.Group, arrays: dict[str, np.ndarray]) -> None:
         if value.dtype.kind in "OUS":
             write_strings(g, name, [v.decode() if isinstance(v, bytes) else str(v) for v in value.ravel()])
         else:
-            g.create_dataset(name, data=value, fletcher32=value.ndim > 0)
+            write_array(g, name, value)
 
 
 def _attr(value: object) -> object:
@@ -142,7 +143,7 @@ def _write_coding(f: h5py.File, coding: RotationCoding) -> None:
     g.attrs["period"] = float(coding.period)
     write_strings(g, "channels", coding.channels)
     write_strings(g, "joints", coding.joints)
-    g.create_dataset("reference", data=np.asarray(coding.reference, dtype=np.float64).reshape(-1, 4), fletcher32=True)
+    write_array(g, "reference", np.asarray(coding.reference, dtype=np.float64).reshape(-1, 4))
 
 
 def _read_coding(f: h5py.File, skeleton: Skeleton, p: Path) -> RotationCoding | None:

@@ -16,7 +16,7 @@ Layout shared by every file that holds motions (schema 2)::
     /skeleton/bvh        the BVH header text as read (HIERARCHY up to MOTION); attr sha256
     /skeleton/joints     table: name, parent, offset, channels, end_site (for other tools)
     /motions/<name>      attrs: fps, label, source, source_sha256, angle_unit
-    /motions/<name>/values    float64 (n_frames, n_channels), gzip, chunked along time
+    /motions/<name>/values    float64 (n_frames, n_channels), Fletcher-32, chunked along time; attr sha256
     /motions/<name>/channels  str (n_channels,); attr sha256
     /motions/<name>/skeleton  BVH only, where the motion's own header differs from
                               /skeleton/bvh (same joints and channels, other OFFSETs);
@@ -30,7 +30,10 @@ header variants whose End Site and lower-leg OFFSETs differ).
 
 Integrity: every numeric array is written with HDF5's Fletcher-32 checksum
 filter, and every text dataset (which HDF5 cannot filter) carries the
-SHA-256 of its text in an attribute ``sha256``; a mismatch is reported as a
+SHA-256 of its text in an attribute ``sha256``; numeric arrays
+(stored uncompressed) carry the SHA-256 of their bytes too: Fletcher-32 sums
+16-bit words modulo 65535, so it cannot tell 0x0000 from 0xFFFF, and zero
+bytes of an uncompressed array turned to 0xFF would go unseen. A mismatch is reported as a
 damaged file. Files written before these were added have neither and still
 read.
 
@@ -50,6 +53,7 @@ import os
 from collections.abc import Callable, Iterator, Sequence
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -66,8 +70,6 @@ from .atomic import atomic_path, writer_lock
 DATASET_FORMAT = "mocapdmp.dataset"
 DATASET_SCHEMA = 2
 CREATED_BY = f"mocapdmp {__version__}"
-VALUES_COMPRESSION = 1
-"""gzip level of motion values (shuffled first): on CMU data level 1 writes 20% faster than level 4 for 1% more bytes."""
 
 _STR = h5py.string_dtype("utf-8")
 _MAX_TEXT_BYTES = 64 << 20  # an ASF or a config: far below this
@@ -308,6 +310,8 @@ def read_array(
                 raise FileFormatError(f"{ds.name} should have shape {expected}, got {ds.shape}", path=path)
     check_stored(ds, path)
     value = np.asarray(_read(ds, path))
+    if "sha256" in ds.attrs:
+        _check_digest(ds, array_digest(value), path)
     if value.dtype.kind == "f":
         bad = ~np.isfinite(value) if finite else np.isinf(value)
         if bad.any():
@@ -318,6 +322,20 @@ def read_array(
 def _kind_names(kinds: str) -> str:
     names = {"f": "floating-point numbers", "i": "integers", "u": "integers", "b": "booleans"}
     return " or ".join(dict.fromkeys(names[k] for k in kinds))
+
+
+def array_digest(values: np.ndarray) -> str:
+    """SHA-256 of an array's values as little-endian bytes in C order (what ``read_array`` checks)."""
+    values = np.asarray(values)
+    return hashlib.sha256(np.ascontiguousarray(values, dtype=values.dtype.newbyteorder("<")).tobytes()).hexdigest()
+
+
+def write_array(g: h5py.Group, name: str, value: np.ndarray, **options: Any) -> h5py.Dataset:
+    """A numeric array with HDF5's Fletcher-32 filter and the SHA-256 of its bytes (see the module docstring)."""
+    value = np.asarray(value)
+    ds = g.create_dataset(name, data=value, fletcher32=value.ndim > 0, **options)
+    ds.attrs["sha256"] = array_digest(value)
+    return ds
 
 
 def _text_digest(items: Sequence[str]) -> str:
@@ -518,15 +536,8 @@ def write_motion(f: h5py.File, motion: Motion, group: str = "motions", *, skelet
     parent = f[group] if group in f else f.create_group(group, track_order=True)
     g = parent.create_group(motion.name)
     n_frames, n_channels = motion.values.shape
-    g.create_dataset(
-        "values",
-        data=motion.values,
-        compression="gzip",
-        compression_opts=VALUES_COMPRESSION,
-        chunks=(max(1, min(n_frames, 512)), max(1, n_channels)),
-        shuffle=True,
-        fletcher32=True,
-    )
+    # uncompressed: gzip (level 1, shuffled) wrote a 28 MB AMC's values 9x slower for 38% fewer bytes
+    write_array(g, "values", motion.values, chunks=(max(1, min(n_frames, 512)), max(1, n_channels)))
     write_strings(g, "channels", motion.channels)
     g.attrs["fps"] = float(motion.fps)
     g.attrs["label"] = motion.label or ""

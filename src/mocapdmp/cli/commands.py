@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import copy
+import importlib
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -201,17 +203,55 @@ def export_amc_cmd(
         say(f"wrote {result.asf}")
 
 
+# Every command, in the order ``mocapdmp --help`` lists them, and the module
+# of this package that defines it: a command line that names one command
+# imports only that module, and typer builds only that command.
+COMMANDS = {
+    "import-amc": "commands",
+    "import-bvh": "commands",
+    "info": "commands",
+    "export-amc": "commands",
+    "evaluate": "models_cmds",
+    "generate": "models_cmds",
+    "interpolate": "models_cmds",
+    "export-bvh": "models_cmds",
+    "reconstruct": "models_cmds",
+    "demo": "demo_cmds",
+    "fetch-cmu": "demo_cmds",
+    "plot": "show_cmds",
+    "render": "show_cmds",
+    "train": "train_cmd",
+}
+
+
+def load_commands(names: Iterable[str]) -> None:
+    """Import the modules that define the commands ``names`` (registering them on :data:`app`)."""
+    from .help import use_metavar_help
+
+    for module in dict.fromkeys(COMMANDS[name] for name in names):
+        importlib.import_module(f".{module}", __package__)
+    use_metavar_help(app)
+
+
+def full_app() -> typer.Typer:
+    """:data:`app` with every command, in the order of :data:`COMMANDS`."""
+    load_commands(COMMANDS)
+    order = list(COMMANDS)
+    app.registered_commands.sort(key=lambda info: order.index(info.name or ""))
+    return app
+
+
 def only_the_command(argv: list[str]) -> typer.Typer:
     """The app with just the command ``argv`` names (all of them for ``--help``, a typo, or none).
 
-    Typer builds every registered command's parameters (with a pydantic
-    adapter each) before it runs one; building only the one asked for keeps
-    a command that reads and writes a file quick to start.
+    Typer builds every registered command's parameters before it runs one;
+    importing and building only the one asked for keeps a command that
+    reads and writes a file quick to start.
     """
-    names = {info.name for info in app.registered_commands}
     wanted = next((a for a in argv if not a.startswith("-")), None)
-    if wanted not in names:
-        return app
+    if wanted not in COMMANDS:
+        return full_app()
+    load_commands([wanted])
     single = copy.copy(app)
     single.registered_commands = [info for info in app.registered_commands if info.name == wanted]
     return single
@@ -237,9 +277,3 @@ def main() -> None:
     from . import main as package_main  # noqa: PLC0415 - the package imports this module
 
     package_main()
-
-
-from . import demo_cmds, models_cmds, show_cmds, train_cmd  # noqa: E402,F401  (registers the commands)
-from .help import use_metavar_help  # noqa: E402
-
-use_metavar_help(app)
