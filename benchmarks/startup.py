@@ -16,9 +16,17 @@ that a busy moment of a shared machine hits them alike.
 
 The CLI runs as the console script does (``from mocapdmp.cli import main;
 main()``) from ``--src`` (default: this checkout); ``--before SRC`` measures
-another checkout in the same rounds, for a before/after table.
+another checkout in the same rounds, for a before/after table, with
+``--before-python`` if it needs other dependencies (an older checkout wants
+the typer it was written for).
 
-    python benchmarks/startup.py [--repeats 7] [--before /path/to/old/src --before-label COMMIT] [--no-write]
+Python runs with its bytecode cache, as an installed package has it (pip
+compiles the modules it installs; an editable checkout caches them on first
+use): the benchmark unsets ``PYTHONDONTWRITEBYTECODE``, which some shells and
+containers set and which makes every start compile the project's modules
+again, and runs each command once before it counts.
+
+    python benchmarks/startup.py [--repeats 7] [--before /path/to/old/src --before-label COMMIT [--before-python PY]] [--no-write]
 
 About 1-2 minutes on 2 cores (twice that with --before).
 """
@@ -99,6 +107,7 @@ def main() -> None:
     parser.add_argument("--src", type=Path, default=ROOT / "src", help="the mocapdmp source tree to measure")
     parser.add_argument("--before", type=Path, default=None, help="another source tree, measured alike")
     parser.add_argument("--before-label", default="before", help="its name in the table, e.g. a commit")
+    parser.add_argument("--before-python", default=sys.executable, help="the interpreter (environment) for --before")
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     args = parser.parse_args()
     t_all = time.perf_counter()
@@ -113,16 +122,18 @@ def main() -> None:
         reader = tmp / "line_reader.py"
         reader.write_text(LINE_READER)
         out = tmp / "out.h5"
-        trees = {"now": args.src} | ({args.before_label: args.before} if args.before else {})
-        envs = {k: {**os.environ, "PYTHONPATH": str(v)} for k, v in trees.items()}
-        plain = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        trees = {"now": (args.src, py)} | ({args.before_label: (args.before, args.before_python)} if args.before else {})
+        plain = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")}
         jobs: dict[str, tuple[list[str], dict[str, str], Path | None]] = {
             "bare": ([py, "-c", "import numpy, h5py"], plain, None),
             "line reader": ([py, str(reader), str(big)], plain, None),
         }
-        for k, env in envs.items():
-            jobs[f"small {k}"] = ([py, "-c", CLI, "import-amc", str(small), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
-            jobs[f"big {k}"] = ([py, "-c", CLI, "import-amc", str(big), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
+        for k, (src, python) in trees.items():
+            env = {**plain, "PYTHONPATH": str(src)}
+            jobs[f"small {k}"] = ([python, "-c", CLI, "import-amc", str(small), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
+            jobs[f"big {k}"] = ([python, "-c", CLI, "import-amc", str(big), "--asf", str(asf), "--fps", "120", "--out", str(out)], env, out)
+        for argv, env, remove in jobs.values():  # bytecode caches written, files in the page cache
+            run_once(argv, env, remove)
         best: dict[str, tuple[float, int]] = {}
         cpu: dict[str, float] = {}
         for _ in range(args.repeats):
@@ -154,7 +165,8 @@ def main() -> None:
         [
             "## Start-up, whole-process import and peak memory",
             f"`benchmarks/startup.py`, {today()}, {machine()}; whole run {elapsed:.0f} s.",
-            f"Fresh processes, best of {args.repeats} runs each (the commands take turns); wall time, and CPU time "
+            f"Fresh processes with bytecode caches, as an installed package has them, after one run each that is "
+            f"not counted; best of {args.repeats} runs each (the commands take turns); wall time, and CPU time "
             f"(user + system, which a busy machine inflates less). Anchors: `python -c \"import numpy, h5py\"` "
             f"{bare:.2f} s (CPU {cpu['bare']:.2f} s); the plain line reader on the 28 MB AMC ({len(data) / 1e6:.1f} MB, "
             f"35,800 frames) {line:.2f} s (CPU {cpu['line reader']:.2f} s); load average when the run ended "

@@ -403,19 +403,22 @@ def _parse_block(
         return None  # a carriage return inside a line
     starts = np.concatenate(([0], newlines[:-1] + 1))
     # tokens per line: a token starts where a byte above the blanks follows one of them; other
-    # control characters count as blanks here, and np.fromstring refuses them below
+    # control characters count as blanks here, and np.fromstring refuses them below. Every line
+    # holds at least its newline, so no segment of the sum is empty.
     blank = buf <= 32
-    token_start = np.flatnonzero(~blank[1:] & blank[:-1]) + 1
-    if not blank[0]:
-        token_start = np.concatenate(([0], token_start))
-    before_line = np.searchsorted(token_start, np.concatenate((starts, [buf.size])))
-    counts = np.diff(before_line).reshape(n_frames, frames.lines)
+    token_start = np.empty(buf.size, dtype=bool)
+    token_start[0] = not blank[0]
+    np.greater(blank[:-1], blank[1:], out=token_start[1:])
+    counts = np.add.reduceat(token_start, starts, dtype=np.int32).reshape(n_frames, frames.lines)
     if not (counts == frames.widths).all():
         return None
     line_starts = starts.reshape(n_frames, frames.lines)
     # bone names at the start of their lines, each followed by a blank: check, then blank them out
-    where = line_starts[:, frames.name_line] + frames.name_offset
-    if not (np.maximum(buf[where], 32) == frames.name_byte).all():
+    where = line_starts[:, frames.name_line]
+    where += frames.name_offset
+    found = buf[where]
+    np.maximum(found, 32, out=found)
+    if not (found == frames.name_byte).all():
         return None
     work = buf.copy()
     work[where[:, frames.in_name]] = 32
