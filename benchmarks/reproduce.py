@@ -300,10 +300,23 @@ def verdict_goal(
     )  # fmt: skip
 
 
-def verdict_generalisation(gen: dict[str, Sequence[float]], demo: dict[str, Sequence[float]]) -> Verdict:
-    """Experiment 8: the generated movement is closer to held-out trials than a training demonstration is."""
-    parts = [lower(f"{label}: generated closer to held-out trials than a training demonstration is", gen[label],
-                   demo[label], digits=2) for label in gen]  # fmt: skip
+def verdict_generalisation(
+    gen: dict[str, Sequence[float]], demo: dict[str, Sequence[float]], mean_demo: dict[str, Sequence[float]]
+) -> Verdict:
+    """Experiment 8: the generated movement is as close to held-out trials as its demonstrations' mean.
+
+    Being closer than a single training demonstration is what the research
+    showed, and the frame-wise mean of the demonstrations already is (by
+    convexity of the RMS distance, nearly always): so each movement also has
+    to come no farther from the held-out trials than that mean, a reference
+    that learns nothing, within the tolerance.
+    """
+    parts = []
+    for label in gen:
+        parts.append(lower(f"{label}: generated closer to held-out trials than a training demonstration is", gen[label],
+                           demo[label], digits=2))  # fmt: skip
+        parts.append(not_higher(f"{label}: generated no farther from held-out trials than the demonstrations' mean",
+                                gen[label], mean_demo[label], tol=error_tol(mean_demo[label]), digits=2))  # fmt: skip
     return verdict("one model learns the movement from several demonstrations", parts)
 
 
@@ -703,7 +716,7 @@ def exp_generalisation(r: Run) -> None:
         "them), and of the demonstrations' frame-wise mean (a reference, not a model).",
         table(["movement", "demos", "held out", "train (s)", "generated", "a demonstration", "their mean"], rows),
         r.figure("joints", fig[0], fig[1][:1], "exp8-joints", channel="rtibia.rx"),
-        r.add(verdict_generalisation(gen, demo)),
+        r.add(verdict_generalisation(gen, demo, mean_demo)),
     )
 
 

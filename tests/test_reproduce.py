@@ -158,11 +158,16 @@ def test_goal_verdict():
 
 def test_generalisation_verdict_is_not_a_triangle_inequality():
     f = rp.verdict_generalisation
-    assert f({"walk": [4.0, 4.1, 3.9], "run": [4.0, 4.2, 4.1]}, {"walk": [6.0, 6.1, 6.2], "run": [7.0] * 3}).outcome == C
-    # a generated movement farther from new trials than the demonstrations are: contradicted
-    assert f({"walk": [9.0, 9.1, 8.9]}, {"walk": [6.0, 6.1, 6.2]}).outcome == X
-    assert f({"walk": [4.0, 9.0, 6.0]}, {"walk": [6.0, 6.1, 6.2]}).outcome == I
-    assert f({"walk": [4.0, 4.1, 3.9], "run": [9.0, 9.1, 8.9]}, {"walk": [6.0] * 3, "run": [7.0] * 3}).outcome == P
+    near, far = {"walk": [6.0, 6.1, 6.2], "run": [7.0] * 3}, {"walk": [5.0, 5.1, 4.9], "run": [6.0] * 3}
+    # closer than a demonstration and as close as the demonstrations' mean: confirmed
+    assert f({"walk": [4.0, 4.1, 3.9], "run": [4.0, 4.2, 4.1]}, near, {"walk": [4.5] * 3, "run": [4.6] * 3}).outcome == C
+    # closer than a demonstration, but farther than their mean (what any mean-predictor achieves): partly
+    assert f({"walk": [5.5, 5.6, 5.4]}, {"walk": [6.0, 6.1, 6.2]}, {"walk": [4.0] * 3}).outcome == P
+    # farther from new trials than a demonstration and than their mean: contradicted
+    assert f({"walk": [9.0, 9.1, 8.9]}, {"walk": [6.0, 6.1, 6.2]}, far).outcome == X
+    assert f({"walk": [4.0, 9.0, 6.0]}, {"walk": [6.0, 6.1, 6.2]}, {"walk": [5.0, 9.0, 6.0]}).outcome == I
+    # a run that learned nothing beside a walk that did: partly confirmed
+    assert f({"walk": [4.0, 4.1, 3.9], "run": [9.0, 9.1, 8.9]}, near, {"walk": [4.5] * 3, "run": [6.0] * 3}).outcome == P
 
 
 def test_attraction_verdict():

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ConfigError, DataError, SkeletonMismatchError, UnknownNameError
+from .errors import ConfigError, DataError, UnknownNameError
 from .skeleton import Skeleton
 
 

@@ -36,7 +36,7 @@ import numpy as np
 
 from .errors import ConfigError, DataError
 from .motion import unwrap_angles
-from .skeleton import ROTATION_DOFS, Skeleton
+from .skeleton import ROTATION_DOFS, Skeleton, is_rotation
 
 _AXES = "XYZ"
 LOCK_COS = 1e-7
@@ -502,7 +502,7 @@ def encode_rotations(values: np.ndarray, coding: RotationCoding) -> np.ndarray:
     for c, i in cindex.items():
         if c in index:
             col = v[:, index[c]]
-            out[:, i] = unwrap_angles(col[:, None], period=coding.period)[:, 0] if _is_angle(c) else col
+            out[:, i] = unwrap_angles(col[:, None], period=coding.period)[:, 0] if is_rotation(c) else col
     return out
 
 
@@ -534,10 +534,6 @@ def decode_rotations(
         first = None if s is None else s[cols] * unit
         out[:, cols] = rotvec_to_euler(x[:, k : k + 3], order, reference=ref, start=first) / unit
     return out
-
-
-def _is_angle(channel: str) -> bool:
-    return channel.rsplit(".", 1)[-1] in ROTATION_DOFS
 
 
 def constant_channels(
@@ -575,7 +571,7 @@ def constant_channels(
     pooled = np.concatenate([np.asarray(b, dtype=np.float64).reshape(-1, len(channels)) for b in blocks])
     out: dict[str, float] = {}
     for i, c in enumerate(channels):
-        if positions_only and _is_angle(c):
+        if positions_only and is_rotation(c):
             continue
         col = pooled[:, i]
         col = col[np.isfinite(col)]

@@ -35,7 +35,7 @@ import numpy as np
 from ..core.channels import joint_channels, resolve_channels
 from ..core.errors import DataError, SkeletonMismatchError, UnknownNameError
 from ..core.kinematics import merge_root_chain
-from ..core.motion import Motion, resample_values, unwrap_angles
+from ..core.motion import Motion, resample_values, same_rate, unwrap_angles
 from ..core.rotations import (
     RotationCoding,
     constant_channels,
@@ -48,7 +48,7 @@ from ..core.rotations import (
     quat_to_matrix,
     rotation_coding,
 )
-from ..core.skeleton import ROTATION_DOFS, Skeleton, body_root, root_chain
+from ..core.skeleton import Skeleton, body_root, is_rotation, root_chain
 from .config import TrainConfig
 from .rootmotion import DERIVED, ROOT_MODES, plane_axes, root_features, travel_axes
 
@@ -137,7 +137,7 @@ def model_values(motion: Motion, channels: Sequence[str], coding: RotationCoding
         )
     # in the order asked for (select keeps skeleton order: --root learned puts the root's height last)
     values = motion.values[:, [motion.channels.index(c) for c in channels]]
-    rot = np.array([c.split(".", 1)[1].lower() in ("rx", "ry", "rz") for c in channels])
+    rot = np.array([is_rotation(c) for c in channels])
     out = values.copy()
     if rot.any():
         out[:, rot] = unwrap_angles(values[:, rot], period=angle_period(motion.skeleton))
@@ -210,7 +210,7 @@ def mean_fill(skeleton: Skeleton, channels: Sequence[str], values: np.ndarray) -
 
 def _bvh_channels(channels: Sequence[str], motions: Sequence[Motion], skeleton: Skeleton) -> tuple[str, ...]:
     """BVH: the selection without bone lengths, every joint with a modelled rotation channel with all three."""
-    lengths = bone_lengths(motions, [c for c in skeleton.channels if c.rsplit(".", 1)[1] not in ROTATION_DOFS])
+    lengths = bone_lengths(motions, [c for c in skeleton.channels if not is_rotation(c)])
     chosen = {c for c in channels if c not in lengths}
     chains = set(root_chain(skeleton))
     for joint, (_order, names) in euler_joints(skeleton, skeleton.channels).items():
@@ -260,7 +260,7 @@ def prepare(
     for m in motions:
         if sk.is_bvh:
             m = merge_root_chain(m)  # the body root carries all travel (a no-op on imported motions)
-        if m.fps != fps:
+        if not same_rate(m.fps, fps):
             notes.append(f"resampled {m.name} from {m.fps:g} to {fps:g} fps")
             m = m.resample(fps=fps)
         if m.n_frames < 4:

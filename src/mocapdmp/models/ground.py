@@ -25,7 +25,6 @@ feet slide by design, and only the first step applies.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -37,7 +36,7 @@ from ..core.ik import two_bone_ik
 from ..core.kinematics import Pose, euler_matrix, forward_kinematics
 from ..core.motion import Motion
 from ..core.naming import resolve_groups
-from ..core.skeleton import Skeleton, body_root, travel_channels
+from ..core.skeleton import Skeleton, travel_channels
 
 LIFT_WINDOW = 0.2
 """Seconds over which the root's lift is smoothed."""
@@ -355,6 +354,3 @@ def correct(
         max_offset_mm=max_offset, unreached_frames=unreached, notes=tuple(notes),
     )  # fmt: skip
 
-
-def correct_many(motions: Sequence[Motion], ground: Ground, **kwargs: Any) -> list[Correction]:
-    return [correct(m, ground, **kwargs) for m in motions]

@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from ..core.naming import resolve_groups
+from ..core.channels import STD_FLOOR
 from ..core.skeleton import Skeleton
 from ..core.checkpoint import Checkpoint
 from ..core.errors import ConfigError, DataError, UnknownNameError
@@ -327,7 +328,7 @@ class Trainer:
         else:
             # one normaliser for every movement: per-movement statistics break decoding a blend
             self.mean = pooled.mean(axis=0)
-            self.std = np.maximum(pooled.std(axis=0), 1e-6)
+            self.std = np.maximum(pooled.std(axis=0), STD_FLOOR)
             self.net = build_network(config, C)
         self.net.to(self.device).train()
         f32 = torch.float32

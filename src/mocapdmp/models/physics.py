@@ -203,7 +203,7 @@ def learn_grounding(
     g = Grounding()
     by_label: dict[str, list[Motion]] = {}
     for m in motions:
-        by_label.setdefault(m.label or DEFAULT_LABEL, []).append(m if m.fps == data.fps else m.resample(fps=data.fps))
+        by_label.setdefault(m.label or DEFAULT_LABEL, []).append(m.at_fps(data.fps))
     try:
         g.ground = learn_ground([m for group in by_label.values() for m in group])
     except NoFeetError as exc:
