@@ -271,8 +271,7 @@ def interpolate_cmd(
 ) -> None:
     """A transition from one movement to another, or a fixed blend.
 
-    The forcing weights, goal, start and speed are blended by eta(t) (eqs. 3.37-3.42 of the AE-DMP thesis this
-    project reproduces, docs/reproduction.md).
+    Forcing weights, goal, start and speed are blended by eta(t), eqs. 3.37-3.42 of the master's thesis that re-implemented AE-DMP (Chen, Bayer, Urban, van der Smagt, Humanoids 2015; see docs/reproduction.md).
     """
     from ..services import interpolate_to_file, load_model
 
