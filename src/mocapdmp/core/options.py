@@ -5,12 +5,15 @@ reconstruction methods' ``--option prior=5``, the training configuration's
 ``--set dmp.basis=20`` and its TOML file. The target types come from the
 dataclass's annotations (``int``, ``float``, ``bool``, ``str``, optional
 versions of those and tuples of them), so a typo or a wrong type is one
-clear error that lists the valid names.
+clear error that lists the valid names. A field may carry bounds in its
+metadata (:func:`bounded`: ``min``, ``above``, ``max``); :func:`build` and
+:func:`check_bounds` refuse a value outside them, naming the setting.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Iterable, Mapping
@@ -22,6 +25,51 @@ T = TypeVar("T")
 
 _TRUE = {"1", "true", "yes", "on"}
 _FALSE = {"0", "false", "no", "off"}
+
+
+BOUNDS = ("min", "above", "max")
+"""Field-metadata keys of a range: ``min`` <= value, ``above`` < value, value <= ``max``."""
+
+
+def bounded(default: Any, *, min: float | None = None, above: float | None = None, max: float | None = None) -> Any:
+    """A dataclass field with a default and a range (see :data:`BOUNDS`); a bounded float must also be finite."""
+    limits = {k: v for k, v in (("min", min), ("above", above), ("max", max)) if v is not None}
+    return dataclasses.field(default=default, metadata=limits)
+
+
+def _limits(meta: Mapping[str, Any]) -> dict[str, float]:
+    return {k: meta[k] for k in BOUNDS if meta.get(k) is not None}
+
+
+def _range_text(limits: Mapping[str, float]) -> str:
+    signs = {"min": ">=", "above": ">", "max": "<="}
+    return " and ".join(f"{signs[k]} {v:g}" for k, v in limits.items())
+
+
+def check_value(value: Any, meta: Mapping[str, Any], *, what: str) -> None:
+    """Refuse ``value`` (a number or a tuple of them) outside the range in field metadata ``meta``.
+
+    None passes, and so does any value of a field without a range (a bound
+    that is None counts as absent, as in :class:`mocapdmp.models.TrainConfig`'s
+    fields).
+    """
+    limits = _limits(meta)
+    if value is None or not limits:
+        return
+    for v in value if isinstance(value, tuple) else (value,):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        ok = isinstance(v, int) or math.isfinite(v)
+        ok = ok and v >= limits.get("min", -math.inf) and v > limits.get("above", -math.inf)
+        if not (ok and v <= limits.get("max", math.inf)):
+            kind = "a whole number" if isinstance(v, int) else "a finite number"
+            raise ConfigError(f"{what}: expected {kind} {_range_text(limits)}, got {v!r}")
+
+
+def check_bounds(obj: Any, *, what: str) -> None:
+    """Refuse a dataclass instance any of whose fields lies outside its range (``what``: e.g. ``option of method latent``)."""
+    for f in dataclasses.fields(obj):
+        check_value(getattr(obj, f.name), f.metadata, what=f"{what} {f.name}")
 
 
 def split_pairs(items: Iterable[str], *, option: str) -> dict[str, str]:
@@ -104,14 +152,17 @@ def coerce(value: Any, annotation: Any, *, what: str) -> Any:
 def build(cls: type[T], values: Mapping[str, Any], *, what: str, base: T | None = None) -> T:
     """An instance of dataclass ``cls`` with ``values`` (text or plain values) over ``base`` or the defaults.
 
-    Unknown names are an :class:`UnknownNameError` listing the valid ones.
+    Unknown names are an :class:`UnknownNameError` listing the valid ones; a
+    value outside its field's range (:func:`bounded`) a :class:`ConfigError`.
     """
     types_ = field_types(cls)
+    meta = {f.name: f.metadata for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     kwargs: dict[str, Any] = {}
     for key, raw in values.items():
         if key not in types_:
             raise UnknownNameError(what, key, types_)
         kwargs[key] = coerce(raw, types_[key], what=f"{what} {key}")
+        check_value(kwargs[key], meta[key], what=f"{what} {key}")
     if base is not None:
         return dataclasses.replace(base, **kwargs)  # type: ignore[type-var]
     return cls(**kwargs)

@@ -23,7 +23,7 @@ from ..core.skeleton import is_rotation
 from ..models import Model
 from ..models.ground import Correction
 from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
-from ..models.reconstruction.method import model_view
+from ..models.reconstruction.method import Method, model_view
 from ..models.rootmotion import DERIVED
 
 __all__ = [
@@ -157,26 +157,11 @@ def reconstruct(
     auto = method is None and not options
     name = DEFAULT_METHOD if method is None else method
     solver = method_class(name).fit(model, options)
-    if not motion.skeleton.same_structure(model.skeleton):
-        raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
-    absent = [c for c in model.source_channels if c not in motion.channels and c not in DERIVED]
-    if absent:
-        raise SkeletonMismatchError(
-            f"motion {motion.name!r} lacks {len(absent)} of the model's channels (e.g. {', '.join(absent[:4])})"
-        )
-    n = motion.n_frames
-    a, b = frames if isinstance(frames, tuple) else parse_frames(frames, n)
-    if not 0 <= a < b <= n:
-        raise ConfigError(f"frames {a}:{b} are outside the motion's {n} frames")
-    declared = resolve_channels(list(missing), motion.skeleton, among=motion.channels) if missing else ()
-    notes: list[str] = []
-
+    _check_channels(model, motion)
+    (a, b), declared, observed = _declare(motion, missing, frames)
     cols = [motion.channels.index(c) for c in declared]
     truth = motion.values[a:b][:, cols].copy()
-    observed = np.isfinite(motion.values)
-    observed[a:b, cols] = False
-    if observed.all():
-        notes.append("nothing is missing: the motion is returned as it came in")
+    notes = ["nothing is missing: the motion is returned as it came in"] if observed.all() else []
     view = model_view(model, motion, observed)
     if not view.observed.any():
         raise DataError(f"every modelled value of {motion.name!r} is missing: there is nothing to reconstruct from")
@@ -184,17 +169,8 @@ def reconstruct(
     filled = view.values
     if not view.observed.all():
         label = motion.label if motion.label in model.movements else None
-        k = prediction_start(view.observed) if auto else None
-        if k is not None:
-            name = PREDICT
-            filled = model.predict(view.values[:k], label, view.values.shape[0])
-            notes.append(f"every modelled channel is missing from frame {k} on: the model continues the first {k} frames")
-        else:
-            result = solver.fill(view.values, view.observed, 1.0 / model.fps, label=label)
-            notes.extend(result.notes)
-            filled = result.values
-        if not np.isfinite(filled).all():
-            raise DataError(f"method {name} left values unfilled")
+        name, filled, more = _fill(model, solver, name, view.values, view.observed, label, predict=auto)
+        notes.extend(more)
     out = view.put_back(filled)
     notes.extend(_fill_unmodelled(model, motion, observed, out))
     correction = None
@@ -203,26 +179,88 @@ def reconstruct(
         notes.extend(more)
         if correction is not None:
             out = np.array(correction.motion.values)
-
     units = {c: "deg" if is_rotation(c) else "length" for c in declared}
-    rmse = mean = None
-    if cols and np.isfinite(truth).all():
-        err = out[a:b][:, cols] - truth
-        turn = 360.0 if motion.skeleton.units.angle == "deg" else 2 * np.pi
-        rot = np.array([units[c] == "deg" for c in declared])
-        off = rot & (np.abs(err) > turn / 2)  # an angle a whole turn away is the same angle (BVH angles wrap)
-        err[off] = (err[off] + turn / 2) % turn - turn / 2
-        if motion.skeleton.units.angle == "rad":
-            rot = np.array([units[c] == "deg" for c in declared])
-            err[:, rot] = np.degrees(err[:, rot])
-        rmse = {c: float(v) for c, v in zip(declared, np.sqrt(np.mean(err**2, axis=0)))}
-        angles = np.array([units[c] == "deg" for c in declared])
-        mean = float(np.sqrt(np.mean(err[:, angles] ** 2))) if angles.any() else None
+    rmse, mean = _score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
     return ReconstructResult(
         motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
         frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
         correction=correction,
     )  # fmt: skip
+
+
+def _declare(
+    motion: Motion, missing: Sequence[str], frames: str | tuple[int, int] | None
+) -> tuple[tuple[int, int], tuple[str, ...], np.ndarray]:
+    """What is missing: the frames ``(a, b)``, the declared channels, and which entries (T, C) are observed.
+
+    An entry is missing where it is declared missing or NaN.
+    """
+    n = motion.n_frames
+    a, b = frames if isinstance(frames, tuple) else parse_frames(frames, n)
+    if not 0 <= a < b <= n:
+        raise ConfigError(f"frames {a}:{b} are outside the motion's {n} frames")
+    declared = resolve_channels(list(missing), motion.skeleton, among=motion.channels) if missing else ()
+    observed = np.isfinite(motion.values)
+    observed[a:b, [motion.channels.index(c) for c in declared]] = False
+    return (a, b), tuple(declared), observed
+
+
+def _check_channels(model: Model, motion: Motion) -> None:
+    """Refuse a motion on another skeleton, or one without every channel the model reads."""
+    if not motion.skeleton.same_structure(model.skeleton):
+        raise SkeletonMismatchError(f"motion {motion.name!r} is not on the model's skeleton (bones or dof differ)")
+    absent = [c for c in model.source_channels if c not in motion.channels and c not in DERIVED]
+    if absent:
+        raise SkeletonMismatchError(
+            f"motion {motion.name!r} lacks {len(absent)} of the model's channels (e.g. {', '.join(absent[:4])})"
+        )
+
+
+def _fill(
+    model: Model, solver: Method, name: str, values: np.ndarray, observed: np.ndarray, label: str | None, *, predict: bool
+) -> tuple[str, np.ndarray, list[str]]:
+    """The model's channels (T, C) completed: ``(method name, values, notes)``.
+
+    With ``predict`` (no method or options chosen) and the pattern of motion
+    prediction (every channel seen up to frame K, none after), the model
+    continues the first K frames (reported as :data:`PREDICT`); otherwise
+    ``solver`` fills.
+    """
+    k = prediction_start(observed) if predict else None
+    if k is not None:
+        filled = model.predict(values[:k], label, values.shape[0])
+        notes = [f"every modelled channel is missing from frame {k} on: the model continues the first {k} frames"]
+        name = PREDICT
+    else:
+        result = solver.fill(values, observed, 1.0 / model.fps, label=label)
+        filled, notes = result.values, list(result.notes)
+    if not np.isfinite(filled).all():
+        raise DataError(f"method {name} left values unfilled")
+    return name, filled, notes
+
+
+def _score(
+    filled: np.ndarray, truth: np.ndarray, channels: Sequence[str], units: Mapping[str, str], angle_unit: str
+) -> tuple[dict[str, float] | None, float | None]:
+    """Per-channel RMSE of ``filled`` against ``truth`` (n, len(channels)), and the RMS over the angle channels.
+
+    Angles are compared modulo a whole turn and reported in degrees (``angle_unit``
+    ``deg`` or ``rad``: the skeleton's); translations in the skeleton's length
+    unit. ``(None, None)`` when nothing was declared missing or the truth has gaps;
+    the mean is None when no angle channel is among them.
+    """
+    if not channels or not np.isfinite(truth).all():
+        return None, None
+    rot = np.array([units[c] == "deg" for c in channels])
+    turn = 360.0 if angle_unit == "deg" else 2 * np.pi
+    err = filled - truth
+    off = rot & (np.abs(err) > turn / 2)  # an angle a whole turn away is the same angle (BVH angles wrap)
+    err[off] = (err[off] + turn / 2) % turn - turn / 2
+    if angle_unit == "rad":
+        err[:, rot] = np.degrees(err[:, rot])
+    rmse = {c: float(v) for c, v in zip(channels, np.sqrt(np.mean(err**2, axis=0)))}
+    mean = float(np.sqrt(np.mean(err[:, rot] ** 2))) if rot.any() else None
+    return rmse, mean
 
 
 def contact_fix(model: Model, filled: Motion, observed: np.ndarray) -> tuple[Correction | None, list[str]]:

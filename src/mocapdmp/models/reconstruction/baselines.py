@@ -22,6 +22,7 @@ from scipy.interpolate import CubicSpline
 
 from ...core.channels import STD_FLOOR
 from ...core.errors import DataError
+from ...core.options import bounded
 from .method import Filled, Method
 
 
@@ -169,9 +170,9 @@ def fill_interp(values: np.ndarray, observed: np.ndarray) -> tuple[np.ndarray, i
 
 @dataclass(frozen=True)
 class PCAOptions:
-    """``variance``: the share of the standardised training frames' variance the components explain."""
+    """``variance``: the share of the standardised training frames' variance the components explain (0 to 1)."""
 
-    variance: float = 0.95
+    variance: float = bounded(0.95, above=0, max=1)
 
 
 class Mean(Method):

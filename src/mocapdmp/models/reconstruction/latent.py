@@ -39,6 +39,7 @@ import numpy as np
 import torch
 
 from ...core.errors import DataError, UnknownNameError
+from ...core.options import bounded
 from ...dmp import DiscreteDMP, RhythmicDMP, canonical_phase, estimate_period, fourier_design, rollout_operator
 from ..base import Model, Movement
 from .method import Filled, Method
@@ -70,12 +71,12 @@ class LatentOptions:
     """
 
     dmp: str = "model"
-    prior: float = 30.0  # chosen on the validation walks 35_31, 35_32 (benchmarks/tune_latent.py)
-    weights: float = 1.0
-    harmonics: int = 4
-    residual_ridge: float = 0.3
-    anchor: float | None = None
-    iterations: int = 300
+    prior: float = bounded(30.0, min=0)  # chosen on the validation walks 35_31, 35_32 (benchmarks/tune_latent.py)
+    weights: float = bounded(1.0, min=0)
+    harmonics: int = bounded(4, min=0)
+    residual_ridge: float = bounded(0.3, min=0)
+    anchor: float | None = bounded(None, min=0)
+    iterations: int = bounded(300, min=1)
 
 
 def observed_period(values: np.ndarray, observed: np.ndarray, dt: float) -> float | None:
@@ -196,6 +197,36 @@ def movement_prior(mv: Movement, T: int, dt: float, z: np.ndarray, period: float
                        regularization=dmp.regularization)  # fmt: skip
 
 
+@dataclass(frozen=True)
+class LatentSolution:
+    """What the ``latent`` method found for a recording (all at the model's frames).
+
+    Attributes
+    ----------
+    values : ndarray, shape (T, C)
+        The prediction of every entry (channel units): ``decoded`` plus the
+        residual (summed in the solver's precision).
+    z : ndarray, shape (T, K)
+        The latent path.
+    decoded : ndarray, shape (T, C)
+        ``model.decode(z)`` (channel units).
+    residual : ndarray, shape (T, C), or None
+        The periodic residual added to ``decoded`` (None when there is none:
+        ``harmonics=0``, no repetition in the fully observed channels, or
+        nothing missing).
+    prior : str
+        ``model`` (the movement's own DMP), ``fresh`` (a DMP of the recording) or ``none``.
+    notes : tuple of str
+    """
+
+    values: np.ndarray
+    z: np.ndarray
+    decoded: np.ndarray
+    residual: np.ndarray | None
+    prior: str
+    notes: tuple[str, ...] = ()
+
+
 class Latent(Method):
     name = "latent"
     summary = "the latent path that explains the observed channels, with the model's DMP as prior"
@@ -207,6 +238,11 @@ class Latent(Method):
         super().__init__(model, options)
 
     def fill(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> Filled:
+        found = self.solve(values, observed, dt, label)
+        return Filled(np.where(observed, values, found.values), found.notes)
+
+    def solve(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> LatentSolution:
+        """The latent path (and periodic residual) that explain ``values`` (T, C) where ``observed``; see :meth:`fill`."""
         o = self.options
         model = self.model
         T = values.shape[0]
@@ -229,15 +265,18 @@ class Latent(Method):
         params = [Z]
         period = observed_period(values, observed, dt) if (o.harmonics > 0 or o.prior > 0) else None
         smooth = None
+        used = "none"
         if o.prior > 0 and T >= 6:
             mv = self._movement(label)
             if o.dmp == "model" and mv is not None:
                 prior = movement_prior(mv, T, dt, z_start, period, o.weights)
                 notes.append(f"latent: the prior is movement {mv.label!r}'s DMP")
+                used = "model"
             else:
                 if o.dmp == "model":
                     notes.append("latent: the motion's movement is not known (no label): a DMP of the recording is the prior")
                 prior = fresh_prior(model, T, dt, period, o.harmonics)
+                used = "fresh"
             smooth = prior.smoother(f32)
         use_residual = period is not None and o.harmonics > 0 and not observed.all()
         if use_residual:
@@ -266,7 +305,10 @@ class Latent(Method):
         opt.step(closure)
         with torch.no_grad():
             out = predict().double().cpu().numpy() * std + mean
-        return Filled(np.where(observed, values, out), tuple(notes))
+            decoded = model.decode_torch(Z).double().cpu().numpy() * std + mean
+            residual = (F @ C).double().cpu().numpy() * std if use_residual else None
+            z = Z.detach().double().cpu().numpy()
+        return LatentSolution(values=out, z=z, decoded=decoded, residual=residual, prior=used, notes=tuple(notes))
 
     def _movement(self, label: str | None) -> Movement | None:
         if label is not None and label in self.model.movements:

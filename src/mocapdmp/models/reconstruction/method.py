@@ -21,7 +21,7 @@ import numpy as np
 
 from ...core.errors import ConfigError
 from ...core.motion import Motion, resample_values, same_rate
-from ...core.options import build
+from ...core.options import build, check_bounds
 from ...core.skeleton import is_rotation
 from ..base import Model
 from ..data import angle_period, model_values
@@ -59,11 +59,17 @@ class Method(ABC):
 
     @classmethod
     def fit(cls, model: Model, options: Any = None) -> Method:
-        """The method ready for ``model``; ``options`` an ``Options``, a ``{key: text}`` map or None (defaults)."""
+        """The method ready for ``model``; ``options`` an ``Options``, a ``{key: text}`` map or None (defaults).
+
+        A value outside its field's range (:func:`mocapdmp.core.options.bounded`) is a :class:`ConfigError`.
+        """
+        what = f"option of method {cls.name}"
         if options is None or isinstance(options, Mapping):
-            options = build(cls.Options, options or {}, what=f"option of method {cls.name}")
+            options = build(cls.Options, options or {}, what=what)
         elif not isinstance(options, cls.Options):
             raise ConfigError(f"method {cls.name} takes {cls.Options.__name__}, got {type(options).__name__}")
+        else:
+            check_bounds(options, what=what)
         return cls(model, options)
 
     @abstractmethod
