@@ -12,6 +12,8 @@ Layout, schema version 2::
     /coding/joints          str (n_joints,): the joints coded as rotation vectors
     /coding/reference       float64 (n_joints, 4): each joint's reference quaternion
     /params/<name>          one dataset per learned array (network weights, ...)
+    /params/network.<name>  an autoencoder's weights: exactly the arrays, of the shapes,
+                            that /config's network implies (see network_shapes)
     /movements/<label>      attrs: the movement's scalars; datasets: its arrays
     /normaliser/<name>      mean, std of the modelled channels (if any)
     /history/<name>         float64 (n_steps,): loss components per step
@@ -32,9 +34,10 @@ read (see :mod:`mocapdmp.io.hdf5`), and written with a Fletcher-32 checksum.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import h5py
 import numpy as np
@@ -79,6 +82,69 @@ TRAVEL_ARRAYS = ("root.weights", "root.centres", "root.goal", "root.y0", "root.y
 TRAVEL_DIMS = 4
 DMP_TYPES = ("discrete", "rhythmic")
 _NUMERIC = "fiub"
+NETWORK_PREFIX = "network."
+DEFAULT_HIDDEN = (60, 42, 25)
+"""Hidden layers when the configuration gives no ``layers``: the research's best network, 60,42,25,latent."""
+
+
+def network_shapes(n_channels: int, layers: Sequence[int], *, tied: bool, mask_input: bool) -> dict[str, tuple[int, ...]]:
+    """The arrays of an autoencoder (:class:`mocapdmp.nn.Autoencoder`'s state dict): name -> shape.
+
+    The encoder maps ``n_channels`` inputs (twice as many with the indicator
+    input, ``mask_input``) through ``layers`` (the last is the latent size);
+    the decoder mirrors it back to ``n_channels``; a ``tied`` decoder has
+    only biases (it reuses the encoder's weights).
+    """
+    dims = [n_channels * (2 if mask_input else 1), *layers]
+    out: dict[str, tuple[int, ...]] = {}
+    for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+        out[f"encoder.{i}.weight"], out[f"encoder.{i}.bias"] = (b, a), (b,)
+    back = [*reversed(layers), n_channels]
+    for i, (a, b) in enumerate(zip(back[:-1], back[1:])):
+        if tied:
+            out[f"decoder_bias.{i}"] = (b,)
+        else:
+            out[f"decoder.{i}.weight"], out[f"decoder.{i}.bias"] = (b, a), (b,)
+    return out
+
+
+def _config_network(config: Mapping[str, Any], n_channels: int, p: Path) -> dict[str, tuple[int, ...]] | None:
+    """The ``network.*`` arrays (name -> shape) the training configuration implies; None if it lacks a setting they depend on."""
+    if not all(k in config for k in ("layers", "latent", "tied", "noise", "noise_input")):
+        return None
+
+    def sizes(value: object) -> bool:
+        return isinstance(value, list) and bool(value) and all(type(v) is int and v >= 1 for v in value)
+
+    layers, latent = config["layers"], config["latent"]
+    if layers and not sizes(layers):
+        raise FileFormatError(f"/config 'layers' should be a list of positive integers, got {quote(json.dumps(layers))}", path=p)
+    if not layers and not sizes([latent]):
+        raise FileFormatError(f"/config 'latent' should be a positive integer, got {quote(json.dumps(latent))}", path=p)
+    if not isinstance(config["tied"], bool):
+        raise FileFormatError(f"/config 'tied' should be true or false, got {quote(json.dumps(config['tied']))}", path=p)
+    mask_input = config["noise"] is not None and config["noise_input"] == "indicator"
+    hidden = tuple(layers) if layers else (*DEFAULT_HIDDEN, latent)  # as models.neural.network_layers
+    return network_shapes(n_channels, hidden, tied=config["tied"], mask_input=mask_input)
+
+
+def _check_network(params: Mapping[str, tuple[int, ...]], config: Mapping[str, Any], n_channels: int, p: Path) -> None:
+    """Refuse ``/params/network.*`` arrays (name -> stored shape) other than those of the network /config describes."""
+    stored = {k[len(NETWORK_PREFIX) :]: v for k, v in params.items() if k.startswith(NETWORK_PREFIX)}
+    want = _config_network(config, n_channels, p) if stored else None
+    if want is None:
+        return
+    for name, shape in want.items():
+        if name not in stored:
+            raise FileFormatError(f"lacks /params/{NETWORK_PREFIX}{name}, a weight of the network /config describes", path=p)
+        if stored[name] != shape:
+            raise FileFormatError(
+                f"/params/{NETWORK_PREFIX}{name} should have shape {shape} (the network /config describes), "
+                f"got {stored[name]}", path=p,
+            )  # fmt: skip
+    for name in stored:
+        if name not in want:
+            raise FileFormatError(f"/params/{NETWORK_PREFIX}{name} is no weight of the network /config describes", path=p)
 
 
 def _write_arrays(g: h5py.Group, arrays: dict[str, np.ndarray]) -> None:
@@ -193,6 +259,7 @@ def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
         both = set(channels) & set(fill_channels)
         if both:
             raise FileFormatError(f"channel {sorted(both)[0]!r} is both modelled and filled", path=p)
+        _check_network(_shapes(f, "params", p), config, len(channels), p)
         params = _read_group(f, "params", p, finite=True)
         movements = _read_movements(f, p, len(fill_channels))
         normaliser = _read_group(f, "normaliser", p, finite=True)
@@ -238,6 +305,19 @@ def _read_channels(f: h5py.File, key: str, skeleton: Skeleton, p: Path, *, also:
     if len(set(names)) != len(names):
         raise FileFormatError(f"/{key} names a channel twice", path=p)
     return names
+
+
+def _shapes(f: h5py.Group, key: str, p: Path) -> dict[str, tuple[int, ...]]:
+    """The shape of every array of an optional group, read from its header only."""
+    g = member(f, key, p, kind=h5py.Group, required=False)
+    if g is None:
+        return {}
+    out = {}
+    for name in g:
+        ds = member(g, name, p)
+        assert isinstance(ds, h5py.Dataset)
+        out[name] = tuple(int(n) for n in ds.shape)
+    return out
 
 
 def _read_group(f: h5py.Group, key: str, p: Path, *, finite: bool) -> dict[str, np.ndarray]:

@@ -37,6 +37,7 @@ from ..core.checkpoint import Checkpoint
 from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.progress import Progress, TrainStep, no_progress
 from ..dmp import RhythmicDMP
+from ..io.checkpoint import DEFAULT_HIDDEN  # one source: the checkpoint reader checks weights against it
 from ..nn import Autoencoder, LatentDMP, corrupt, group_matrix
 from ..nn.noise import check_noise
 from .base import Model
@@ -278,10 +279,6 @@ def plateaued(losses: list[float], patience: int, tolerance: float, scale: float
     before = math.sqrt(max(sum(losses[-2 * patience : -patience]) / patience, 0.0) * scale)
     last = math.sqrt(max(sum(losses[-patience:]) / patience, 0.0) * scale)
     return before - last < min(tolerance, fraction * last)
-
-
-DEFAULT_HIDDEN = (60, 42, 25)
-"""Hidden layers when --layers is not given: the research's best network, 60,42,25,latent."""
 
 
 def network_layers(config: TrainConfig) -> tuple[int, ...]:
