@@ -124,3 +124,71 @@ def test_cli(dae, clip, cmu35, tmp_path):
         r = run("reconstruct", model, amc, "--asf", asf, "--fps", 120, *args, "--out", bad)
         assert r.exit_code == 1 and text in r.stderr and r.stderr.count("\n") == 1, r.stderr
         assert not bad.exists()
+
+
+@pytest.fixture(scope="module")
+def walk_model(cmu35, tmp_path_factory):
+    """A DMP model of walk 35_02 (30 fps), as the command line trains it."""
+    path = tmp_path_factory.mktemp("walk") / "walk.h5"
+    r = run("train", cmu35 / "30fps" / "35_02.amc", "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "walk",
+            "--model", "dmp", "--basis", 8, "--out", path)  # fmt: skip
+    assert r.exit_code == 0, r.stderr
+    return path
+
+
+def test_cli_refuses_method_options_out_of_range(walk_model, cmu35, tmp_path):
+    amc, asf = cmu35 / "30fps" / "35_03.amc", cmu35 / "35.asf"
+    out = tmp_path / "r.h5"
+    for method, option, text in [
+        ("latent", "prior=-1", "option of method latent prior: expected a finite number >= 0, got -1.0"),
+        ("latent", "iterations=0", "option of method latent iterations: expected a whole number >= 1, got 0"),
+        ("latent", "residual_ridge=nan", "option of method latent residual_ridge: expected a finite number >= 0, got nan"),
+        ("pca", "variance=0", "option of method pca variance: expected a finite number > 0 and <= 1, got 0.0"),
+        ("pca", "variance=1.5", "option of method pca variance: expected a finite number > 0 and <= 1, got 1.5"),
+    ]:
+        r = run("reconstruct", walk_model, amc, "--asf", asf, "--fps", 30, "--missing", "rtibia", "--method", method,
+                "--option", option, "--out", out)  # fmt: skip
+        # as every other bad --option value: one line, exit 1, nothing written
+        assert r.exit_code == 1 and r.stderr == f"error: {text}\n", r.stderr
+        assert not out.exists()
+    # the ends of the ranges are accepted
+    r = run("reconstruct", walk_model, amc, "--asf", asf, "--fps", 30, "--missing", "rtibia", "--method", "pca",
+            "--option", "variance=1", "--out", out, "--json")  # fmt: skip
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["method"] == "pca" and out.exists()
+
+
+def test_cli_reports_root_translation_in_length_units(walk_model, cmu35, tmp_path):
+    """``--missing root``: root.TX/TY/TZ are lengths (in the table, the JSON and out of the degree mean)."""
+    from mocapdmp.io import read_amc, read_asf, read_dataset
+
+    amc, asf = cmu35 / "30fps" / "35_03.amc", cmu35 / "35.asf"
+    args = ("reconstruct", walk_model, amc, "--asf", asf, "--fps", 30, "--label", "walk", "--missing", "root",
+            "--missing", "rtibia", "--frames", "20:80")  # fmt: skip
+    r = run(*args, "--out", tmp_path / "r.h5", "--json")
+    assert r.exit_code == 0, r.stderr
+    got = json.loads(r.stdout)
+    lengths, angles = ["root.TX", "root.TY", "root.TZ"], ["root.RX", "root.RY", "root.RZ", "rtibia.rx"]
+    assert got["missing"] == lengths + angles
+    assert list(got["rmse_length"]) == lengths and list(got["rmse_deg"]) == angles
+    # the errors as the output file has them: the degree mean is over the angles alone
+    truth = read_amc(amc, read_asf(asf), fps=30)
+    back = read_dataset(tmp_path / "r.h5").motions[0]
+    err = {c: back.values[20:80, back.channels.index(c)] - truth.values[20:80, truth.channels.index(c)] for c in got["missing"]}
+    for c in got["missing"]:
+        table = got["rmse_length"] if c in lengths else got["rmse_deg"]
+        assert table[c] == pytest.approx(float(np.sqrt(np.mean(err[c] ** 2))))
+    over_angles = float(np.sqrt(np.mean(np.concatenate([err[c] for c in angles]) ** 2)))
+    over_all = float(np.sqrt(np.mean(np.concatenate([err[c] for c in got["missing"]]) ** 2)))
+    assert got["mean_rmse_deg"] == pytest.approx(over_angles)
+    assert abs(over_all - over_angles) > 0.01  # the translations would change the mean: they are left out
+    # the table says so, row by row
+    r = run(*args, "--out", tmp_path / "t.h5")
+    assert r.exit_code == 0, r.stderr
+    rows = {line.split()[1]: line for line in r.stdout.splitlines() if line.startswith("│")}
+    for c in lengths:
+        assert "skeleton length units" in rows[c] and "degrees" not in rows[c], rows[c]
+        assert f"{got['rmse_length'][c]:.3f}" in rows[c]
+    for c in angles:
+        assert "degrees" in rows[c] and "length" not in rows[c], rows[c]
+    assert f"RMS error over all missing angles: {got['mean_rmse_deg']:.3f} degrees" in r.stdout
