@@ -259,8 +259,9 @@ def read_checkpoint(path: str | PathLike[str]) -> Checkpoint:
         both = set(channels) & set(fill_channels)
         if both:
             raise FileFormatError(f"channel {sorted(both)[0]!r} is both modelled and filled", path=p)
-        _check_network(_shapes(f, "params", p), config, len(channels), p)
-        params = _read_group(f, "params", p, finite=True)
+        arrays = _datasets(f, "params", p)
+        _check_network({name: ds.shape for name, ds in arrays.items()}, config, len(channels), p)  # before reading
+        params = {name: read_array(ds, p, kinds=_NUMERIC, finite=True) for name, ds in arrays.items()}
         movements = _read_movements(f, p, len(fill_channels))
         normaliser = _read_group(f, "normaliser", p, finite=True)
         for key in ("mean", "std"):
@@ -307,8 +308,8 @@ def _read_channels(f: h5py.File, key: str, skeleton: Skeleton, p: Path, *, also:
     return names
 
 
-def _shapes(f: h5py.Group, key: str, p: Path) -> dict[str, tuple[int, ...]]:
-    """The shape of every array of an optional group, read from its header only."""
+def _datasets(f: h5py.Group, key: str, p: Path) -> dict[str, h5py.Dataset]:
+    """The arrays of an optional group (nothing read yet)."""
     g = member(f, key, p, kind=h5py.Group, required=False)
     if g is None:
         return {}
@@ -316,21 +317,13 @@ def _shapes(f: h5py.Group, key: str, p: Path) -> dict[str, tuple[int, ...]]:
     for name in g:
         ds = member(g, name, p)
         assert isinstance(ds, h5py.Dataset)
-        out[name] = tuple(int(n) for n in ds.shape)
+        out[name] = ds
     return out
 
 
 def _read_group(f: h5py.Group, key: str, p: Path, *, finite: bool) -> dict[str, np.ndarray]:
     """Every array of an optional group of numeric arrays."""
-    g = member(f, key, p, kind=h5py.Group, required=False)
-    if g is None:
-        return {}
-    out = {}
-    for name in g:
-        ds = member(g, name, p)
-        assert isinstance(ds, h5py.Dataset)
-        out[name] = read_array(ds, p, kinds=_NUMERIC, finite=finite)
-    return out
+    return {name: read_array(ds, p, kinds=_NUMERIC, finite=finite) for name, ds in _datasets(f, key, p).items()}
 
 
 def _read_movements(f: h5py.File, p: Path, n_fill: int) -> tuple[MovementState, ...]:

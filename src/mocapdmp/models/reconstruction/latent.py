@@ -51,6 +51,8 @@ PRIOR_DMPS = ("model", "fresh")
 class LatentOptions:
     """Settings of the ``latent`` method (see the module docstring).
 
+    Every number is finite and at least 0; ``iterations`` at least 1.
+
     Attributes
     ----------
     dmp : ``model`` or ``fresh``
