@@ -26,6 +26,30 @@ def test_tiny_values(tiny_skeleton, tiny_amc):
     assert m.source_sha256 == hashlib.sha256(tiny_amc.read_bytes()).hexdigest()
 
 
+def test_source_digest_on_every_path(tiny_skeleton, tmp_path):
+    """The SHA-256 is the file's whether the fast path reads it (in several chunks) or the strict one does."""
+    frames = "".join(f"{k}\nroot 1 2 3 4 5 6\nlfemur 7 8 9\nltibia 0\n" for k in range(1, 60_001))
+    fast = tmp_path / "fast.amc"
+    fast.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + frames)
+    strict = tmp_path / "strict.amc"
+    strict.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + frames.replace("\n2\n", "\n# a comment\n2\n", 1))
+    assert fast.stat().st_size > 2 * (1 << 20)
+    for path in (fast, strict):
+        m = read_amc(path, tiny_skeleton, fps=30)
+        assert m.n_frames == 60_000 and m.values[-1].tolist() == [1, 2, 3, 4, 5, 6, 7, 8, 9, 0]
+        assert m.source_sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_fast_path_fills_the_densest_file_it_allows(tiny_skeleton, tmp_path):
+    """One-character values and frame numbers: the fast path's row bound (from the file size) still holds every frame."""
+    text = ":FULLY-SPECIFIED\n:DEGREES\n" + "".join(f"{k % 10}\nroot 1 2 3 4 5 6\nlfemur 7 8 9\nltibia 0\n" for k in range(1, 4))
+    path = tmp_path / "dense.amc"
+    path.write_text(text)
+    m = read_amc(path, tiny_skeleton, fps=30)
+    ref = parse_amc(text, tiny_skeleton, fps=30, strict_lines=True)
+    np.testing.assert_array_equal(m.values, ref.values)
+
+
 def test_fps_is_required(tiny_skeleton, tiny_amc):
     with pytest.raises(TypeError):
         read_amc(tiny_amc, tiny_skeleton)  # type: ignore[call-arg]

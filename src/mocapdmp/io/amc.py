@@ -96,7 +96,7 @@ def read_amc(
     values = _parse(source, skeleton, path=str(p))
     return Motion(
         values=values, channels=skeleton.channels, fps=fps, skeleton=skeleton, name=name or p.stem,
-        label=label, source=str(p), source_sha256=source.sha256,
+        label=label, source=str(p), source_sha256=source.digest(),
     )  # fmt: skip
 
 
@@ -127,6 +127,9 @@ class _BytesSource:
     def __init__(self, data: bytes) -> None:
         self.data = data
 
+    def size(self) -> int:
+        return len(self.data)
+
     def chunks(self) -> Iterator[bytes]:
         view = memoryview(self.data)
         for i in range(0, len(view), CHUNK_BYTES):
@@ -146,6 +149,20 @@ class _FileSource:
             return open(self.path, "rb")  # noqa: SIM115
         except OSError as exc:
             raise open_error(self.path, exc) from None
+
+    def size(self) -> int:
+        try:
+            return self.path.stat().st_size
+        except OSError as exc:
+            raise open_error(self.path, exc) from None
+
+    def digest(self) -> str:
+        """The SHA-256 of the file: from the pass that read it all, else from a pass of its own."""
+        if self.sha256 is None:
+            for _ in self.chunks():
+                pass
+        assert self.sha256 is not None
+        return self.sha256
 
     def chunks(self) -> Iterator[bytes]:
         """The file's bytes in chunks; the first pass that reads them all sets :attr:`sha256`."""
@@ -178,14 +195,14 @@ _Source = _BytesSource | _FileSource
 def _parse(source: _Source, skeleton: Skeleton, *, path: str, strict_lines: bool = False) -> np.ndarray:
     """The values of an AMC source, converted to the skeleton's angle unit."""
     layout = _Layout(skeleton)
-    head, n_newlines = _scan(source)
+    head = _head(source)
     skip = sniff(head, path=path, kind="AMC")
     values, unit = None, "deg"
     if not strict_lines:
         found = _header_offset(head, skip)
         if found is not None:
             offset, unit = found
-            values = _parse_fast(source, offset, n_newlines - head[:offset].count(b"\n"), layout)
+            values = _parse_fast(source, offset, source.size() - offset, layout)
     if values is None:
         values, unit = _parse_lines(source.lines(), layout, path)
     rot = layout.rotation
@@ -203,15 +220,14 @@ def _parse(source: _Source, skeleton: Skeleton, *, path: str, strict_lines: bool
     return values
 
 
-def _scan(source: _Source) -> tuple[bytes, int]:
-    """The first bytes and the number of newlines (a first pass, which also hashes a file)."""
+def _head(source: _Source) -> bytes:
+    """The first ``_HEADER_BYTES`` of a source."""
     head = b""
-    count = 0
     for chunk in source.chunks():
-        if len(head) < _HEADER_BYTES:
-            head += chunk[: _HEADER_BYTES - len(head)]
-        count += chunk.count(b"\n")
-    return head, count
+        head += chunk[: _HEADER_BYTES - len(head)]
+        if len(head) >= _HEADER_BYTES:
+            break
+    return head
 
 
 class _Layout:
@@ -285,6 +301,9 @@ class _Frames:
         self.widths = np.array([1] + [1 + len(layout.columns[b]) for b in order])  # tokens per line
         self.lines = 1 + len(order)
         self.per_frame = 1 + sum(len(layout.columns[b]) for b in order)  # numbers: frame number + values
+        # the fewest bytes a frame of this layout takes: "1\n", then per line the name and a blank, one
+        # character per value with a blank between, and the newline
+        self.min_bytes = 2 + sum(len(b.encode("utf-8")) + 2 * len(layout.columns[b]) for b in order) + len(order)
         self.target = np.concatenate([layout.columns[b] for b in order])
         # every byte of the bone names at the start of their lines, and the blank after each name
         line, offset, expected = [], [], []
@@ -321,7 +340,7 @@ def _first_frame(text: str, layout: _Layout) -> _Frames | None:
     return _Frames(order, layout)
 
 
-def _parse_fast(source: _Source, offset: int, body_newlines: int, layout: _Layout) -> np.ndarray | None:
+def _parse_fast(source: _Source, offset: int, body_bytes: int, layout: _Layout) -> np.ndarray | None:
     """The vectorised parser; ``None`` where the file is not of the regular layout.
 
     It checks everything the strict parser checks, with numpy over the
@@ -341,7 +360,8 @@ def _parse_fast(source: _Source, offset: int, body_newlines: int, layout: _Layou
     frames = _first_frame(data[:_HEADER_BYTES].decode("utf-8", "surrogateescape"), layout)
     if frames is None:
         return None
-    capacity = (body_newlines + frames.lines) // frames.lines
+    # at most this many frames fit in the body: rows never written are never touched (no memory)
+    capacity = body_bytes // frames.min_bytes + 1
     values = np.empty((capacity, layout.n_channels), dtype=np.float64)
     done, next_number = 0, -1
 
