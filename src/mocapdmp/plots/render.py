@@ -13,7 +13,7 @@ play shorter delays slower, not faster.
 from __future__ import annotations
 
 import shutil
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -35,8 +35,14 @@ def _project(p: np.ndarray, view: str) -> np.ndarray:
     return p[..., [0, 1]]
 
 
-def _segments(pose: Pose) -> list[tuple[int, int]]:
-    return [(p, i) for i, p in enumerate(pose.parents) if p >= 0]
+def _segments(pose: Pose, body: int = 0) -> list[tuple[int, int]]:
+    """The bones to draw: every (parent, child) pair below ``body`` (the joints above it only carry it)."""
+    above = set()
+    i = pose.parents[body]
+    while i >= 0:
+        above.add(i)
+        i = pose.parents[i]
+    return [(p, i) for i, p in enumerate(pose.parents) if p >= 0 and p not in above]
 
 
 def gif_durations(n_frames: int, fps: float) -> list[int]:
@@ -46,24 +52,38 @@ def gif_durations(n_frames: int, fps: float) -> list[int]:
 
 
 class _Scene:
-    """The figure, its axes and line artists for one view, redrawn frame by frame."""
+    """The figure, its axes and one line collection per pose (a segment per bone), redrawn frame by frame.
+
+    ``body`` is the index of the joint the camera follows (the skeleton's
+    body root); the joints above it (BVH carriers such as Bandai's static
+    ``joint_Root``) are not drawn.
+    """
 
     def __init__(self, fig: Any, poses: Sequence[Pose], view: str, highlight: set[int], titles: Sequence[str],
-                 axes: Sequence[Any]) -> None:  # fmt: skip
-        self.poses, self.view, self.axes = poses, view, list(axes)
+                 axes: Sequence[Any], body: int = 0) -> None:  # fmt: skip
+        from matplotlib.collections import LineCollection
+
+        self.poses, self.view, self.axes, self.body = poses, view, list(axes), body
         feet = [i for i, n in enumerate(poses[0].names) if "foot" in n.lower() or "toe" in n.lower()]
         feet = feet or list(range(len(poses[0].names)))
         self.ground = min(float(p.positions[:, feet, UP].min()) for p in poses)
         self.height = max(float(p.positions[..., UP].max()) for p in poses) - self.ground + 1e-9
-        self.segs = _segments(poses[0])
-        self.lines: list[list[Any]] = []
-        for r, (pose, ax) in enumerate(zip(poses, self.axes)):
+        self.segs = _segments(poses[0], body)
+        self._a = np.array([a for a, _b in self.segs], dtype=int)
+        self._b = np.array([b for _a, b in self.segs], dtype=int)
+        self.lines: list[Any] = []
+        self.floors: list[list[Any]] = []  # the floor line of each 2D axes
+        for r, (_pose, ax) in enumerate(zip(poses, self.axes)):
             colour = ["#1f3b73", "#2ca02c"][r % 2]
-            lines = []
-            for _a, b in self.segs:
-                c = "#d62728" if b in highlight else colour
-                (ln,) = ax.plot([], [], [], color=c, lw=1.5) if view == "3d" else ax.plot([], [], color=c, lw=1.5)
-                lines.append(ln)
+            colours = ["#d62728" if b in highlight else colour for _a, b in self.segs]
+            if view == "3d":
+                from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+                lines = Line3DCollection(np.zeros((len(self.segs), 2, 3)), colors=colours, linewidths=1.5)
+                ax.add_collection3d(lines)
+            else:
+                lines = LineCollection(np.zeros((len(self.segs), 2, 2)), colors=colours, linewidths=1.5)
+                ax.add_collection(lines, autolim=False)
             self.lines.append(lines)
             if view == "3d":
                 ax.set_xlabel("x")
@@ -72,42 +92,43 @@ class _Scene:
                 ax.set_box_aspect((1, 1, 1))  # with equal spans below: equal axes
             else:
                 ax.set_aspect("equal")
-                ax.axhline(self.ground, color="0.6", lw=0.8)
+            self.floors.append([] if view == "3d" else [ax.axhline(self.ground, color="0.6", lw=0.8)])
             if r < len(titles) and titles[r]:
                 ax.set_title(titles[r])
 
     def limits(self, r: int, k: int) -> None:
-        """The camera follows the root; the frame is a little larger than the body."""
+        """The camera follows the body root; the frame is a little larger than the body."""
         ax, P = self.axes[r], self.poses[r].positions
         h = self.height
         if self.view == "3d":
-            cx, cz = float(P[k, 0, 0]), float(P[k, 0, 2])
+            cx, cz = float(P[k, self.body, 0]), float(P[k, self.body, 2])
             half = 0.6 * h
             ax.set_xlim(cx - half, cx + half)
             ax.set_ylim(cz - half, cz + half)
             ax.set_zlim(self.ground, self.ground + 2 * half)
             return
-        centre = float(_project(P[k, 0], self.view)[0])
+        centre = float(_project(P[k, self.body], self.view)[0])
         ax.set_xlim(centre - 0.65 * h, centre + 0.65 * h)
         ax.set_ylim(self.ground - 0.05 * h, self.ground + 1.1 * h)
 
+    def segments(self, r: int, k: int) -> np.ndarray:
+        """The bones of pose ``r`` at frame ``k`` in the view's coordinates, shape (n_bones, 2, 2 or 3)."""
+        P = self.poses[r].positions[k]
+        ends = np.stack([P[self._a], P[self._b]], axis=1)  # (n_bones, 2, xyz)
+        if self.view == "3d":
+            return ends[..., [0, 2, 1]]  # x, z across, height up
+        return _project(ends, self.view)
+
     def draw(self, k: int) -> list[Any]:
-        for r, (pose, lines) in enumerate(zip(self.poses, self.lines)):
-            P = pose.positions[k]
+        for r, lines in enumerate(self.lines):
             self.limits(r, k)
-            for ln, (a, b) in zip(lines, self.segs):
-                if self.view == "3d":
-                    ln.set_data([P[a, 0], P[b, 0]], [P[a, 2], P[b, 2]])
-                    ln.set_3d_properties([P[a, 1], P[b, 1]])
-                else:
-                    q = _project(P[[a, b]], self.view)
-                    ln.set_data(q[:, 0], q[:, 1])
-        return [ln for lines in self.lines for ln in lines]
+            lines.set_segments(self.segments(r, k))
+        return list(self.lines)
 
 
 def _floor_3d(ax: Any, scene: _Scene, r: int, k: int) -> None:
     P = scene.poses[r].positions
-    cx, cz, half = float(P[k, 0, 0]), float(P[k, 0, 2]), 0.6 * scene.height
+    cx, cz, half = float(P[k, scene.body, 0]), float(P[k, scene.body, 2]), 0.6 * scene.height
     xs = np.array([cx - half, cx + half])
     zs = np.array([cz - half, cz + half])
     X, Z = np.meshgrid(xs, zs)
@@ -123,6 +144,7 @@ def render_motion(
     highlight: Sequence[str] = (),
     view: str = "side",
     frames: int | None = None,
+    body: str | None = None,
 ) -> Path:
     """Draw one or two poses side by side (or over each other in 3D) and write the animation.
 
@@ -138,6 +160,11 @@ def render_motion(
         ``side``, ``front`` or ``3d``, in every format.
     frames
         For a PNG, how many frames the strip shows (default 8).
+    body
+        The joint the camera follows, the skeleton's body root
+        (:func:`mocapdmp.core.skeleton.body_root`; default: the poses' first
+        joint). Joints above it only carry it (Bandai's static
+        ``joint_Root`` above ``Hips``) and are not drawn.
     """
     if view not in VIEWS:
         raise UnknownNameError("view", view, VIEWS)
@@ -150,6 +177,7 @@ def render_motion(
 
     n_frames = min(p.positions.shape[0] for p in poses)
     hl = {i for i, n in enumerate(poses[0].names) if n in set(highlight)}
+    root = 0 if body is None else poses[0].names.index(body)
     projection = {"projection": "3d"} if view == "3d" else {}
 
     if suffix == ".png":
@@ -159,7 +187,7 @@ def render_motion(
         for r, pose in enumerate(poses):
             for c, k in enumerate(picks):
                 ax = fig.add_subplot(len(poses), count, r * count + c + 1, **projection)
-                scene = _Scene(fig, [pose], view, hl, [], [ax])
+                scene = _Scene(fig, [pose], view, hl, [], [ax], root)
                 scene.draw(int(k))
                 if view == "3d":
                     _floor_3d(ax, scene, 0, int(k))
@@ -182,7 +210,7 @@ def render_motion(
         axes = [ax] * len(poses)
     else:
         axes = list(fig.subplots(1, len(poses), squeeze=False)[0])
-    scene = _Scene(fig, poses, view, hl, titles, axes)
+    scene = _Scene(fig, poses, view, hl, titles, axes, root)
     if suffix == ".gif":
         step = int(np.ceil(fps / GIF_MAX_FPS - 1e-9))
         _write_gif(fig, scene, range(0, n_frames, step), fps / step, out)
@@ -194,16 +222,102 @@ def render_motion(
     return out
 
 
-def _write_gif(fig: Any, scene: _Scene, frames: range, fps: float, out: Path) -> None:
-    """Each frame drawn and grabbed, then saved by Pillow with per-frame delays (:func:`gif_durations`)."""
-    from PIL import Image
+def _frame_drawer(fig: Any, scene: _Scene, first: int) -> Callable[[int], np.ndarray]:
+    """A function that draws frame ``k`` of ``scene`` and returns the canvas, array, shape (height, width, 4) RGBA.
 
-    images = []
-    for k in frames:
+    The layout is computed once, on frame ``first``, and then held, so the
+    axes do not shift as the tick labels change. The side and front views
+    draw the figure once and then, per frame, only what moves over it (the
+    x axis that follows the root, the bones, the floor line and the frame
+    drawn on them: blitting, in the order a full draw has them, so a frame
+    is the same picture); a 3D view moves its
+    panes and grid with the camera and is drawn whole. The array is the
+    canvas itself, valid until the next call.
+    """
+    canvas = fig.canvas
+    scene.draw(first)
+    canvas.draw()
+    fig.set_layout_engine("none")
+    blit = scene.view != "3d"
+    moving = [[ax.xaxis, lines, *floor, *ax.spines.values()]
+              for ax, lines, floor in zip(scene.axes, scene.lines, scene.floors)]  # fmt: skip
+    if blit:
+        for artist in (a for group in moving for a in group):
+            artist.set_animated(True)
+        canvas.draw()
+        background = canvas.copy_from_bbox(fig.bbox)
+
+    def draw(k: int) -> np.ndarray:
         scene.draw(k)
-        fig.canvas.draw()
-        rgba = np.asarray(fig.canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64, method=Image.Quantize.MEDIANCUT))
+        if blit:
+            canvas.restore_region(background)
+            for ax, group in zip(scene.axes, moving):
+                for artist in group:
+                    ax.draw_artist(artist)
+        else:
+            canvas.draw()
+        return np.asarray(canvas.buffer_rgba())
+
+    return draw
+
+
+def _write_gif(fig: Any, scene: _Scene, frames: range, fps: float, out: Path) -> None:
+    """Every frame in ``frames`` drawn (:func:`_frame_drawer`) and saved by Pillow with delays :func:`gif_durations`.
+
+    All frames share one palette (:class:`_Palette`), taken from five frames spread over the motion.
+    """
+    draw = _frame_drawer(fig, scene, frames[0])
+    palette = _Palette([draw(frames[int(i)]).copy() for i in np.unique(np.linspace(0, len(frames) - 1, 5).round())])
+    images = [palette.image(draw(k)) for k in frames]
     first, rest = images[0], images[1:]
     first.save(out, format="GIF", save_all=True, append_images=rest, duration=gif_durations(len(images), fps), loop=0,
                disposal=1)  # fmt: skip
+
+
+class _Palette:
+    """Up to 64 colours for every frame of an animation, and each frame's pixels mapped to the nearest of them.
+
+    The colours come from a median cut of a few sample frames, each entry
+    moved to the most frequent colour of its box (median cut alone gives
+    an entry the mean of its box, so the white background and the bones'
+    colours would come out slightly off). Every drawn colour maps to its
+    nearest entry, exactly (a colour of the palette maps to itself),
+    through a table filled as colours appear.
+    """
+
+    def __init__(self, samples: Sequence[np.ndarray], colours: int = 64) -> None:
+        from PIL import Image
+
+        code = np.concatenate([self._code(a).ravel() for a in samples])
+        rgb = self._rgb(code).astype(np.uint8)
+        index = np.asarray(Image.fromarray(rgb[:, None, :]).quantize(colors=colours, method=Image.Quantize.MEDIANCUT))
+        pairs, counts = np.unique((index.ravel().astype(np.int64) << 24) | code, return_counts=True)
+        entry = pairs >> 24
+        order = np.lexsort((counts, entry))  # by entry, then by count: each entry's most frequent colour last
+        last = np.r_[entry[order][1:] != entry[order][:-1], True]
+        self.colours = self._rgb(pairs[order][last] & 0xFFFFFF)
+        self._table = np.full(1 << 24, 255, dtype=np.uint8)  # 255: not looked up yet (at most 64 entries)
+
+    @staticmethod
+    def _code(rgba: np.ndarray) -> np.ndarray:
+        """Each pixel of ``rgba`` (array, shape (height, width, 4), uint8) as one integer, red in the low byte."""
+        return (np.ascontiguousarray(rgba).view("<u4")[..., 0] & 0xFFFFFF).astype(np.int64)
+
+    @staticmethod
+    def _rgb(code: np.ndarray) -> np.ndarray:
+        return np.stack([code & 255, (code >> 8) & 255, code >> 16], axis=-1).astype(np.int64)
+
+    def image(self, rgba: np.ndarray) -> Any:
+        """A P-mode image of ``rgba`` (array, shape (height, width, 4), uint8; alpha is ignored) on this palette."""
+        from PIL import Image
+
+        code = self._code(rgba)
+        index = self._table[code]
+        new = np.unique(code[index == 255])
+        if new.size:
+            c = self._rgb(new)
+            self._table[new] = ((c[:, None, :] - self.colours[None, :, :]) ** 2).sum(axis=2).argmin(axis=1)
+            index = self._table[code]
+        out = Image.fromarray(index, mode="P")
+        out.putpalette(self.colours.astype(np.uint8).ravel().tolist())
+        return out

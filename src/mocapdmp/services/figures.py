@@ -15,7 +15,7 @@ from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.kinematics import forward_kinematics
 from ..core.motion import Motion
 from ..core.naming import GROUP_NAMES, group_joints
-from ..core.skeleton import Skeleton, is_rotation
+from ..core.skeleton import Skeleton, body_root, is_rotation
 from ..io.atomic import atomic_path
 from ..models import Model
 from ..models.generation import Blend
@@ -250,7 +250,8 @@ def render_to_file(
         titles.append(compare.name)
     bones = highlighted(highlight, motion.skeleton)
     with atomic_path(path, force=force, keep_suffix=True) as tmp:
-        render_motion(poses, tmp, fps=fps or motion.fps, titles=titles, highlight=bones, view=view)
+        render_motion(poses, tmp, fps=fps or motion.fps, titles=titles, highlight=bones, view=view,
+                      body=body_root(motion.skeleton))  # fmt: skip
     return path
 
 
