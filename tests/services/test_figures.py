@@ -162,3 +162,21 @@ def test_render_views_differ_and_gif_plays_at_the_motion_rate(tiny, tmp_path):
     assert spans == pytest.approx([spans[0]] * 3)
     np.testing.assert_allclose(ax.get_box_aspect() / ax.get_box_aspect()[0], 1.0)
     plt.close(fig)
+
+
+def test_render_does_not_import_torch(cmu35, tmp_path):
+    """A render draws a motion, not a model: `mocapdmp render` starts without torch."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\nfrom mocapdmp.cli import main\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+        "print('torch' in sys.modules)"
+    )
+    amc = cmu35 / "30fps" / "35_17.amc"
+    argv = ["render", str(amc), "--asf", str(cmu35 / "35.asf"), "--fps", "30", "--out", str(tmp_path / "r.png")]
+    proc = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split()[-1] == "False"
+    assert (tmp_path / "r.png").read_bytes()[:4] == b"\x89PNG"

@@ -6,7 +6,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,8 +17,6 @@ from ..core.motion import Motion
 from ..core.naming import GROUP_NAMES, group_joints
 from ..core.skeleton import Skeleton, body_root, is_rotation
 from ..io.atomic import atomic_path
-from ..models import Model
-from ..models.generation import Blend
 from ..plots import (
     new_figure,
     plot_forcing,
@@ -30,6 +28,10 @@ from ..plots import (
     plot_rmse,
     render_motion,
 )
+
+if TYPE_CHECKING:  # a render needs no model: `mocapdmp render` does not import torch
+    from ..models import Model
+    from ..models.generation import Blend
 
 FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
