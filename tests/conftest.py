@@ -22,6 +22,29 @@ import pytest
 # differently with the order tests run in.
 os.environ["COLUMNS"] = "200"
 
+
+def _fair_share_threads() -> None:
+    """Under pytest-xdist, each worker (and every command it starts) gets its share of the cores in threads.
+
+    ``-n auto`` starts one worker per core; torch and BLAS would each start
+    a thread per core in every worker and in every command a test runs, so
+    the workers would oversubscribe the machine (on 2 cores, a model
+    command such as ``reconstruct`` ran 4 times slower with 2 threads per
+    worker than with 1). Set before torch or numpy is imported; a variable
+    already set is kept. Tests of the thread policy set their counts
+    themselves.
+    """
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0") or 0)
+    if not os.environ.get("PYTEST_XDIST_WORKER") or workers < 1:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    share = str(max(1, cores // workers))
+    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(variable, share)
+
+
+_fair_share_threads()
+
 from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 
