@@ -141,6 +141,25 @@ LONGEST_FIRST = ("tests/test_docs.py::test_every_command_runs",)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Run the longest tests first, so that with ``-n auto`` the others fill the remaining workers around them."""
+    """Start the longest tests first, each on its own worker, so that with ``-n auto`` the others fill in around them.
+
+    pytest-xdist's default scheduler (``--dist load``) first hands each
+    worker a block of consecutive tests, a quarter of its share
+    (``len(items) // workers // 4``, at least 2), then more as workers
+    finish. The longest tests go at the start of those blocks, one per
+    worker in turn: two at the head of one block would run one after the
+    other on one worker while the other worker ran out of tests (on 2
+    cores the two document runs did that: 78 s + 67 s on one worker, the
+    other idle after 94 s).
+    """
     first = [item for item in items if item.nodeid.startswith(LONGEST_FIRST)]
-    items[:] = first + [item for item in items if item not in first]
+    out = [item for item in items if item not in first]
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0") or 0)
+    if workers < 2 or len(items) < 2 * workers:  # one process, or so few tests that xdist deals them out one by one
+        items[:] = first + out
+        return
+    block = max(2, len(items) // workers // 4)
+    places = sorted((block * (i % workers) + i // workers, i) for i in range(len(first)))
+    for place, i in places:  # in increasing order, so that each lands where it is put
+        out.insert(place, first[i])
+    items[:] = out
