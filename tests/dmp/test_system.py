@@ -46,11 +46,12 @@ def test_linear_force_is_integrated_exactly():
     np.testing.assert_allclose(coarse, fine[::k], atol=1e-12)
 
 
-def test_matrix_rollout_equals_step_loop():
+@pytest.mark.parametrize("T", [1, 2, 3, 120])
+def test_matrix_rollout_equals_step_loop(T):
     rng = np.random.default_rng(0)
-    f = rng.normal(size=(4, 3, 120, 5)) * 50
+    f = rng.normal(size=(4, 3, T, 5)) * 50
     y0, yd0 = rng.normal(size=(4, 3, 5)), rng.normal(size=(4, 3, 5))
-    g = rng.normal(size=(4, 3, 120, 5))  # a goal that moves every frame
+    g = rng.normal(size=(4, 3, T, 5))  # a goal that moves every frame
     kw = dict(dt=1 / 120, alpha=ALPHA, beta=BETA, tau=1.3, velocity=True)
     ym, vm = rollout_matrix(y0, yd0, g, f, **kw)
     yl, vl = rollout_loop(y0, yd0, g, f, **kw)

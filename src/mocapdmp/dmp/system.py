@@ -93,6 +93,13 @@ class RolloutOperator:
     Rd: np.ndarray
 
 
+def _lower_toeplitz(c: np.ndarray) -> np.ndarray:
+    """``M[k, j] = c[k - j]`` for ``k >= j``, else 0: array, shape (T, T), from ``c`` (T,)."""
+    T = c.shape[0]
+    padded = np.concatenate([np.zeros(T - 1), c])  # padded[T - 1 + m] = c[m], zero for m < 0
+    return np.lib.stride_tricks.sliding_window_view(padded, T)[:, ::-1].copy()  # [k, j] = padded[k + T - 1 - j]
+
+
 @lru_cache(maxsize=64)
 def rollout_operator(n_steps: int, dt: float, alpha: float, beta: float, tau: float) -> RolloutOperator:
     """Build (and cache) the matrices of :class:`RolloutOperator`.
@@ -116,21 +123,20 @@ def rollout_operator(n_steps: int, dt: float, alpha: float, beta: float, tau: fl
     # => coefficient of v_j: A^{k-1-j} b0 (j <= k-1) + A^{k-j} b1 (1 <= j <= k)
     hb0 = np.einsum("kab,b->ka", powers, tr.b0)  # A^m b0, m = 0..T-1
     hb1 = np.einsum("kab,b->ka", powers, tr.b1)
-    R = np.zeros((T, T, 2))
-    k_idx, j_idx = np.tril_indices(T)
-    m = k_idx - j_idx  # k - j >= 0
-    coef = np.zeros((k_idx.size, 2))
-    has_b0 = m >= 1
-    coef[has_b0] += hb0[m[has_b0] - 1]
-    has_b1 = j_idx >= 1
-    coef[has_b1 & (m >= 0)] += hb1[m[has_b1 & (m >= 0)]]
-    coef[k_idx == 0] = 0.0
-    R[k_idx, j_idx] = coef
+    # R[k, j] = c0[k - j] + c1[k - j] (the latter for j >= 1) below the diagonal, zero above, one
+    # Toeplitz matrix each: c0[m] = A^(m-1) b0 (c0[0] = 0), c1[m] = A^m b1; row 0 is zero (c0[0] = 0,
+    # and the column j = 0 has no b1 term)
+    c0 = np.concatenate([np.zeros((1, 2)), hb0[:-1]])
+    R = []
+    for d in range(2):
+        R_d = _lower_toeplitz(c0[:, d])
+        R_d[:, 1:] += _lower_toeplitz(hb1[:, d])[:, 1:]
+        R.append(R_d)
     out = RolloutOperator(
         P=np.ascontiguousarray(P[:, 0, :]),
-        R=np.ascontiguousarray(R[:, :, 0]),
+        R=R[0],
         Pd=np.ascontiguousarray(P[:, 1, :]),
-        Rd=np.ascontiguousarray(R[:, :, 1]),
+        Rd=R[1],
     )
     for arr in (out.P, out.R, out.Pd, out.Rd):
         arr.flags.writeable = False
