@@ -215,7 +215,10 @@ def align_phases(
             a1 = a1 - a1.mean(axis=0)
             a2 = a2 - a2.mean(axis=0)
             A = np.concatenate([a1, a2], axis=1).transpose(1, 0, 2).reshape(2 * harmonics, T * C)
-            errs = ((centred[d].reshape(1, -1) - cand_design @ A) ** 2).sum(axis=1)
+            # |x - c A|^2 for every candidate row c, as |x|^2 - 2 c (A x) + c (A A^T) c^T: (2H, T C)
+            # products instead of the (M, T C) predictions
+            x = centred[d].reshape(-1)
+            errs = x @ x - 2.0 * (cand_design @ (A @ x)) + np.einsum("mi,ij,mj->m", cand_design, A @ A.T, cand_design)
             phases[d] = cand[int(np.argmin(errs))]
     if gauge is None:
         return np.mod(phases - phases[0], TWO_PI)
