@@ -45,7 +45,7 @@ def _fair_share_threads() -> None:
 
 _fair_share_threads()
 
-from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
+from .helpers import COLLECTED, DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 
 def _shared_data(env: str, folder: str) -> Path:
@@ -134,6 +134,11 @@ def tiny_skeleton(tiny_asf: Path):  # type: ignore[no-untyped-def]
     from mocapdmp.io import read_asf
 
     return read_asf(tiny_asf)
+
+
+def pytest_itemcollected(item: pytest.Item) -> None:
+    """Remember every test collected, before any is deselected (test_reliability_doc.py reads it)."""
+    item.config.stash.setdefault(COLLECTED, set()).add(item.nodeid)
 
 
 LONGEST_FIRST = ("tests/test_docs.py::test_every_command_runs",)

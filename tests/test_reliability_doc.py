@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 
-from .helpers import ROOT
+from .helpers import COLLECTED, ROOT
 
 
 def load():  # type: ignore[no-untyped-def]
@@ -14,10 +14,15 @@ def load():  # type: ignore[no-untyped-def]
     return module
 
 
-def test_every_named_test_exists():
+def test_every_named_test_exists(request):
     rel = load()
-    assert len(rel.test_ids()) > 30
-    assert rel.missing_tests() == []
+    named = rel.test_ids()
+    assert len(named) > 30
+    collected = {nodeid.split("[")[0] for nodeid in request.config.stash.get(COLLECTED, frozenset())}
+    if {t.split("::")[0] for t in named} <= {t.split("::")[0] for t in collected}:
+        assert [t for t in named if t not in collected] == []  # this run collected their files already
+    else:
+        assert rel.missing_tests() == []  # collects those files in a pytest of its own
 
 
 def test_page_is_current():
