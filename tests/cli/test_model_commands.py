@@ -160,3 +160,25 @@ def test_generate_interpolate_export_bvh(cmu35, tmp_path):
     r = run("export-bvh", tmp_path / "jog.h5", "--scale", "huge", "--out", tmp_path / "bad.bvh")
     assert r.exit_code == 1 and "--scale" in r.stderr
     assert not list(tmp_path.glob("bad*"))
+
+
+def test_a_model_without_a_network_generates_and_evaluates_without_torch(cmu35, tmp_path):
+    """A DMP per joint needs no torch: `generate` and `evaluate` of a `--model dmp` start without it (issue 15)."""
+    import subprocess
+    import sys
+
+    walk, asf = cmu35 / "30fps" / "35_02.amc", cmu35 / "35.asf"
+    model = tmp_path / "walk.h5"
+    r = run("train", walk, "--asf", asf, "--fps", 30, "--model", "dmp", "--rhythmic", "--basis", 10, "--out", model)
+    assert r.exit_code == 0, r.stderr
+    probe = (
+        "import sys\nfrom mocapdmp.cli import main\n"
+        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+        "print('torch' in sys.modules)"
+    )
+    for args in (["generate", model, "--cycles", "2", "--out", tmp_path / "g.amc"],
+                 ["evaluate", model, walk, "--asf", asf, "--fps", "30"]):  # fmt: skip
+        proc = subprocess.run([sys.executable, "-c", probe, *map(str, args)], capture_output=True, text=True)
+        assert proc.returncode == 0, (args[0], proc.stderr)
+        assert proc.stdout.split()[-1] == "False", args[0]
+    assert read_amc(tmp_path / "g.amc", read_asf(asf), fps=30).n_frames > 0

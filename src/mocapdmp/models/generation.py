@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import torch
 
 from ..core.errors import ConfigError, DataError, UnknownNameError
 from ..core.motion import Motion
@@ -77,6 +76,8 @@ def solve_goal(
     the requested joints' coded rotations (:meth:`Model.model_pose`), and
     the residuals are measured on the Euler angles asked for.
     """
+    import torch  # only a goal pose needs torch (a model of no network generates without it)
+
     if not pose:
         raise ConfigError("no goal pose given")
     unknown = [c for c in pose if c not in model.source_channels]
