@@ -22,7 +22,30 @@ import pytest
 # differently with the order tests run in.
 os.environ["COLUMNS"] = "200"
 
-from .helpers import DATA, ROOT, RUN_TRIALS, WALK_TRIALS
+
+def _fair_share_threads() -> None:
+    """Under pytest-xdist, each worker (and every command it starts) gets its share of the cores in threads.
+
+    ``-n auto`` starts one worker per core; torch and BLAS would each start
+    a thread per core in every worker and in every command a test runs, so
+    the workers would oversubscribe the machine (on 2 cores, a model
+    command such as ``reconstruct`` ran 4 times slower with 2 threads per
+    worker than with 1). Set before torch or numpy is imported; a variable
+    already set is kept. Tests of the thread policy set their counts
+    themselves.
+    """
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0") or 0)
+    if not os.environ.get("PYTEST_XDIST_WORKER") or workers < 1:
+        return
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    share = str(max(1, cores // workers))
+    for variable in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ.setdefault(variable, share)
+
+
+_fair_share_threads()
+
+from .helpers import COLLECTED, DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 
 def _shared_data(env: str, folder: str) -> Path:
@@ -113,11 +136,35 @@ def tiny_skeleton(tiny_asf: Path):  # type: ignore[no-untyped-def]
     return read_asf(tiny_asf)
 
 
+def pytest_itemcollected(item: pytest.Item) -> None:
+    """Remember every test collected, before any is deselected (test_reliability_doc.py reads it)."""
+    item.config.stash.setdefault(COLLECTED, set()).add(item.nodeid)
+
+
 LONGEST_FIRST = ("tests/test_docs.py::test_every_command_runs",)
 """Tests that take far longer than the rest (every command of a document, in order)."""
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """Run the longest tests first, so that with ``-n auto`` the others fill the remaining workers around them."""
+    """Start the longest tests first, each on its own worker, so that with ``-n auto`` the others fill in around them.
+
+    pytest-xdist's default scheduler (``--dist load``) first hands each
+    worker a block of consecutive tests, a quarter of its share
+    (``len(items) // workers // 4``, at least 2), then more as workers
+    finish. The longest tests go at the start of those blocks, one per
+    worker in turn: two at the head of one block would run one after the
+    other on one worker while the other worker ran out of tests (on 2
+    cores the two document runs did that: 78 s + 67 s on one worker, the
+    other idle after 94 s).
+    """
     first = [item for item in items if item.nodeid.startswith(LONGEST_FIRST)]
-    items[:] = first + [item for item in items if item not in first]
+    out = [item for item in items if item not in first]
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "0") or 0)
+    if workers < 2 or len(items) < 2 * workers:  # one process, or so few tests that xdist deals them out one by one
+        items[:] = first + out
+        return
+    block = max(2, len(items) // workers // 4)
+    places = sorted((block * (i % workers) + i // workers, i) for i in range(len(first)))
+    for place, i in places:  # in increasing order, so that each lands where it is put
+        out.insert(place, first[i])
+    items[:] = out
