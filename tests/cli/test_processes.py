@@ -173,19 +173,31 @@ def test_ctrl_c_twice_while_a_checkpoint_is_written_keeps_it(cmu35, tmp_path):
 
 
 def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
-    """Ctrl-C from the terminal at several moments: each run ends in 0 or 130, one line, the file whole."""
+    """Ctrl-C from the terminal at several moments: each run ends in 0 or 130, one line, the file whole.
+
+    The moments are spread over the command's own run time, measured on one
+    uninterrupted run first (fixed delays of up to 2.5 s mostly arrived after
+    the import had finished, since it takes under a second).
+    """
     asf = cmu35 / "35.asf"
     big = big_amc(cmu35, tmp_path / "big.amc", 30)
     h5 = tmp_path / "d.h5"
     assert finish(cli(["import-amc", cmu35 / "30fps" / "35_02.amc", "--asf", asf, "--fps", 30, "--out", h5]))[0] == 0
     import time
 
-    codes = []
-    for k, delay in enumerate((0.3, 0.6, 1.0, 1.5, 2.5)):
-        kept = h5.read_bytes()
-        proc = cli(["import-amc", big, "--asf", asf, "--fps", 120, "--out", h5, "--name", f"m{k}"])
+    def start(name: str) -> tuple[subprocess.Popen, float]:
+        proc = cli(["import-amc", big, "--asf", asf, "--fps", 120, "--out", h5, "--name", name])
         python_catches_sigint(proc)
-        time.sleep(delay)
+        return proc, time.monotonic()
+
+    proc, t0 = start("whole")
+    assert finish(proc)[0] == 0
+    duration = time.monotonic() - t0
+    codes = []
+    for k, fraction in enumerate((0.2, 0.5, 0.8, 0.9, 1.0)):  # the last ones about when it writes and ends
+        kept = h5.read_bytes()
+        proc, t0 = start(f"m{k}")
+        time.sleep(max(0.0, fraction * duration - (time.monotonic() - t0)))
         proc.send_signal(signal.SIGINT)
         code, _, err = finish(proc)
         codes.append(code)
