@@ -203,7 +203,9 @@ def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
         codes.append(code)
         assert "Traceback" not in err and err.count("\n") <= 1, err
         names = read_dataset(h5).names
-        if code == 130 and "already written" in err:  # Ctrl-C came after the file was replaced whole
+        # Ctrl-C came after the file was replaced whole: during the replacement (io.atomic says it was
+        # "written in full first") or after it (the command lists what it had "already written")
+        if code == 130 and ("already written" in err or "was written in full first" in err):
             assert err.startswith("error: interrupted") and f"m{k}" in names
         elif code == 130:
             assert err.startswith("error: interrupted") and h5.read_bytes() == kept
