@@ -159,7 +159,8 @@ def part3(skeleton, steps: int) -> str:
 
 def part4(walk, n_steps: int) -> str:
     from mocapdmp.models import prepare
-    from mocapdmp.models.neural import AEDMPModel, Trainer
+    from mocapdmp.models.neural import AEDMPModel
+    from mocapdmp.models.training import Trainer
     from mocapdmp.core import no_progress
     import _torch_reference as tdmp
 
@@ -190,7 +191,7 @@ def part4(walk, n_steps: int) -> str:
             trainer.opt.step()
         return n_steps / (time.perf_counter() - t)
 
-    from mocapdmp.models.neural import training_threads
+    from mocapdmp.models.training import training_threads
     from mocapdmp.models.threads import thread_limits
 
     with thread_limits(training_threads(prepare([walk], cfg), cfg)) as threads:  # as training runs

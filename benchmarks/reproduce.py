@@ -801,7 +801,7 @@ def exp_sparsity(r: Run) -> None:
                 counts.append(int((sd > ACTIVE * sd.max()).sum()))
                 spreads.append(float(np.sqrt(np.mean(sd**2))))
             active.setdefault((mu, norm), []).append(counts)
-            w = model.network.first_decoder_weight().detach().double().norm(dim=0).numpy()
+            w = model._net().first_decoder_weight().detach().double().norm(dim=0).numpy()
             for key, value in (("rmse", evaluate(model, wr, goal="own").mean_rmse_deg), ("spread", float(np.mean(spreads))),
                                ("norm", float(w.mean())), ("norm dev", float(np.abs(w - 1).max())), ("secs", t)):
                 cols.setdefault((key, mu, norm), []).append(value)  # fmt: skip

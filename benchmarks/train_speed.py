@@ -100,7 +100,8 @@ def step_time(frames: int, threads: int) -> float:
     from mocapdmp.core import no_progress
     from mocapdmp.io import read_amc, read_asf
     from mocapdmp.models import TrainConfig, prepare
-    from mocapdmp.models.neural import AEDMPModel, Trainer
+    from mocapdmp.models.neural import AEDMPModel
+    from mocapdmp.models.training import Trainer
 
     walk = read_amc(AMC, read_asf(ASF), fps=120, label="walk")
     cfg = TrainConfig(steps=0, threads=threads)

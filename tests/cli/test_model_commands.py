@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from mocapdmp.io import read_amc, read_asf
 
@@ -162,22 +163,33 @@ def test_generate_interpolate_export_bvh(cmu35, tmp_path):
     assert not list(tmp_path.glob("bad*"))
 
 
-def test_a_model_without_a_network_generates_and_evaluates_without_torch(cmu35, tmp_path):
-    """A DMP per joint needs no torch: `generate` and `evaluate` of a `--model dmp` start without it (issue 15)."""
+@pytest.mark.parametrize("kind", ["dmp", "aedmp"])
+def test_running_a_trained_model_imports_no_torch(cmu35, tmp_path, kind):
+    """`generate`, `evaluate` and `reconstruct --method dae` start without torch (issue 15).
+
+    A DMP per joint has no network; the autoencoders run theirs in numpy
+    (:mod:`mocapdmp.nn.forward`). Only training and the methods that optimise
+    through the decoder (`reconstruct --method latent`, `generate --goal`) load torch.
+    """
     import subprocess
     import sys
 
     walk, asf = cmu35 / "30fps" / "35_02.amc", cmu35 / "35.asf"
     model = tmp_path / "walk.h5"
-    r = run("train", walk, "--asf", asf, "--fps", 30, "--model", "dmp", "--rhythmic", "--basis", 10, "--out", model)
+    settings = ["--model", "dmp", "--basis", 10] if kind == "dmp" else ["--steps", 3, "--noise", "limbs"]
+    r = run("train", walk, "--asf", asf, "--fps", 30, "--rhythmic", *settings, "--out", model)
     assert r.exit_code == 0, r.stderr
     probe = (
         "import sys\nfrom mocapdmp.cli import main\n"
         "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
         "print('torch' in sys.modules)"
     )
-    for args in (["generate", model, "--cycles", "2", "--out", tmp_path / "g.amc"],
-                 ["evaluate", model, walk, "--asf", asf, "--fps", "30"]):  # fmt: skip
+    commands = [["generate", model, "--cycles", "2", "--out", tmp_path / "g.amc"],
+                ["evaluate", model, walk, "--asf", asf, "--fps", "30"]]  # fmt: skip
+    if kind == "aedmp":
+        commands.append(["reconstruct", model, walk, "--asf", asf, "--fps", "30", "--missing", "rtibia",
+                         "--method", "dae", "--out", tmp_path / "f.amc"])  # fmt: skip
+    for args in commands:
         proc = subprocess.run([sys.executable, "-c", probe, *map(str, args)], capture_output=True, text=True)
         assert proc.returncode == 0, (args[0], proc.stderr)
         assert proc.stdout.split()[-1] == "False", args[0]

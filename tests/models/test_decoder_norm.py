@@ -56,9 +56,9 @@ def latent(model, motion) -> np.ndarray:  # type: ignore[no-untyped-def]
 @pytest.mark.parametrize("kind", ["ae", "aedmp"])
 def test_columns_stay_unit_norm_through_training(walk, kind):
     model = train([walk], TrainConfig(model=kind, steps=40, sparsity=0.1, decoder_norm=True, seed=0))
-    np.testing.assert_allclose(column_norms(model.network), 1.0, atol=1e-5)
+    np.testing.assert_allclose(column_norms(model._net()), 1.0, atol=1e-5)
     plain = train([walk], TrainConfig(model=kind, steps=40, sparsity=0.1, seed=0))
-    assert np.abs(column_norms(plain.network) - 1.0).max() > 1e-2  # without the option they drift
+    assert np.abs(column_norms(plain._net()) - 1.0).max() > 1e-2  # without the option they drift
 
 
 def test_sparsity_lowers_the_latent_l1_relative_to_its_scale(walk):
@@ -70,7 +70,7 @@ def test_sparsity_lowers_the_latent_l1_relative_to_its_scale(walk):
 
     def l1_over_scale(mu: float) -> float:
         model = train([walk], TrainConfig(model="ae", steps=200, sparsity=mu, decoder_norm=True, seed=0))
-        np.testing.assert_allclose(column_norms(model.network), 1.0, atol=1e-5)
+        np.testing.assert_allclose(column_norms(model._net()), 1.0, atol=1e-5)
         z = latent(model, walk)
         return float(np.abs(z).mean() / np.sqrt(np.mean(z**2)))
 

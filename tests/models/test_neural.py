@@ -64,10 +64,11 @@ def test_denoising_only_in_training(walk_short):
 
     x = torch.as_tensor(model.normalise(values), dtype=torch.float32)
     with torch.no_grad():
-        clean = model.network.encode(x, torch.ones_like(x)).double().numpy()
+        clean = model._net().encode(x, torch.ones_like(x)).double().numpy()
     np.testing.assert_allclose(model.encode(values), clean, rtol=0, atol=1e-6)
     from mocapdmp.models import prepare
-    from mocapdmp.models.neural import AEDMPModel, Trainer
+    from mocapdmp.models.neural import AEDMPModel
+    from mocapdmp.models.training import Trainer
     from mocapdmp.core import no_progress
 
     cfg = TrainConfig(noise="masking", noise_level=0.5, **TINY)
@@ -124,7 +125,7 @@ def test_ctrl_c_saves_a_loadable_checkpoint_and_resume_continues(walk_short, tmp
 
 
 def test_ctrl_c_inside_a_step_leaves_that_step_undone(walk_short, monkeypatch):
-    from mocapdmp.models.neural import Trainer
+    from mocapdmp.models.training import Trainer
 
     calls = {"n": 0}
     real = Trainer.losses
@@ -156,7 +157,8 @@ def test_resume_reads_the_adam_state_torch_optim_wrote(walk_short):
 
     from mocapdmp.core import no_progress
     from mocapdmp.models import prepare
-    from mocapdmp.models.neural import AEDMPModel, Trainer
+    from mocapdmp.models.neural import AEDMPModel
+    from mocapdmp.models.training import Trainer
 
     cfg = TrainConfig(optimizer="adam", lr_schedule="constant", **TINY)
     half = train([walk_short], cfg.replace(steps=20))
@@ -177,7 +179,7 @@ def test_resume_reads_the_adam_state_torch_optim_wrote(walk_short):
 
 def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_otherwise(walk_short):
     from mocapdmp.models import prepare
-    from mocapdmp.models.neural import resolve_optimizer
+    from mocapdmp.models.training import resolve_optimizer
 
     data = prepare([walk_short], TrainConfig())
     assert TrainConfig().optimizer == "auto"
@@ -193,7 +195,7 @@ def test_default_optimizer_is_lbfgs_on_a_fixed_loss_and_adam_otherwise(walk_shor
 
 
 def test_training_stops_on_a_plateau_and_steps_stay_an_upper_bound(walk_short):
-    from mocapdmp.models.neural import plateaued
+    from mocapdmp.models.training import plateaued
 
     # a loss of 0.01 (RMS 0.1 at scale 1) that stops moving: the means of two windows of 5 differ by less than 1e-3
     assert plateaued([0.04] * 5 + [0.01] * 5, 5, 1e-3, 1.0) is False

@@ -77,7 +77,7 @@ def test_thread_limits_apply_to_torch_and_blas_and_restore():
 
 
 def test_training_runs_under_the_policy_and_restores_the_previous_setting(walk_120, monkeypatch):
-    import mocapdmp.models.neural as neural
+    import mocapdmp.models.training as neural
 
     seen: list[tuple[int, set[int]]] = []
     chosen: list[int] = []

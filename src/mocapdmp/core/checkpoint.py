@@ -7,6 +7,7 @@ is arrays, numbers, strings and a JSON-able config: no code, no pickle.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,6 +17,31 @@ from .rotations import RotationCoding
 from .skeleton import Skeleton
 
 Scalar = int | float | str | bool
+
+DEFAULT_HIDDEN = (60, 42, 25)
+"""Hidden layers when the configuration gives no ``layers``: the research's best network, 60,42,25,latent."""
+
+
+def network_shapes(n_channels: int, layers: Sequence[int], *, tied: bool, mask_input: bool) -> dict[str, tuple[int, ...]]:
+    """The arrays of an autoencoder (:class:`mocapdmp.nn.Autoencoder`'s state dict): name -> shape.
+
+    The encoder maps ``n_channels`` inputs (twice as many with the indicator
+    input, ``mask_input``) through ``layers`` (the last is the latent size);
+    the decoder mirrors it back to ``n_channels``; a ``tied`` decoder has
+    only biases (it reuses the encoder's weights).
+    """
+    dims = [n_channels * (2 if mask_input else 1), *layers]
+    out: dict[str, tuple[int, ...]] = {}
+    for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
+        out[f"encoder.{i}.weight"], out[f"encoder.{i}.bias"] = (b, a), (b,)
+    back = [*reversed(layers), n_channels]
+    for i, (a, b) in enumerate(zip(back[:-1], back[1:])):
+        if tied:
+            out[f"decoder_bias.{i}"] = (b,)
+        else:
+            out[f"decoder.{i}.weight"], out[f"decoder.{i}.bias"] = (b, a), (b,)
+    return out
+
 
 
 @dataclass(frozen=True)

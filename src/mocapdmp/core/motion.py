@@ -198,10 +198,6 @@ def resample_values(
     -------
     array, shape (n_out, ...)
     """
-    # scipy.signal and scipy.interpolate take a second to import: only commands that resample pay it
-    from scipy import signal
-    from scipy.interpolate import CubicSpline
-
     values = np.asarray(values, dtype=np.float64)
     n_in = values.shape[0]
     if n_out < 1:
@@ -218,6 +214,8 @@ def resample_values(
         return values.copy()
     x = values
     if ratio < 1.0 and n_in > 12:
+        from scipy import signal  # a second to import: only downsampling pays it
+
         b, a = signal.butter(4, ratio)  # cut-off at the new Nyquist rate (fraction of old Nyquist)
         padlen = min(3 * max(len(a), len(b)) * 4, n_in - 1)
         ok = np.isfinite(x)
@@ -231,4 +229,6 @@ def resample_values(
         for j in range(flat_in.shape[1]):
             flat_out[:, j] = np.interp(t_out, t_in, flat_in[:, j])
         return out
+    from scipy.interpolate import CubicSpline  # loads slowly too: only resampling pays it
+
     return CubicSpline(t_in, x, axis=0, bc_type="not-a-knot")(t_out)

@@ -42,7 +42,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..core.checkpoint import Checkpoint, MovementState
+from ..core.checkpoint import DEFAULT_HIDDEN, Checkpoint, MovementState, network_shapes
 from ..core.dataset import check_motion_name
 from ..core.errors import FileFormatError, MocapDmpError
 from ..core.motion import Motion
@@ -83,31 +83,6 @@ TRAVEL_DIMS = 4
 DMP_TYPES = ("discrete", "rhythmic")
 _NUMERIC = "fiub"
 NETWORK_PREFIX = "network."
-DEFAULT_HIDDEN = (60, 42, 25)
-"""Hidden layers when the configuration gives no ``layers``: the research's best network, 60,42,25,latent."""
-
-
-def network_shapes(n_channels: int, layers: Sequence[int], *, tied: bool, mask_input: bool) -> dict[str, tuple[int, ...]]:
-    """The arrays of an autoencoder (:class:`mocapdmp.nn.Autoencoder`'s state dict): name -> shape.
-
-    The encoder maps ``n_channels`` inputs (twice as many with the indicator
-    input, ``mask_input``) through ``layers`` (the last is the latent size);
-    the decoder mirrors it back to ``n_channels``; a ``tied`` decoder has
-    only biases (it reuses the encoder's weights).
-    """
-    dims = [n_channels * (2 if mask_input else 1), *layers]
-    out: dict[str, tuple[int, ...]] = {}
-    for i, (a, b) in enumerate(zip(dims[:-1], dims[1:])):
-        out[f"encoder.{i}.weight"], out[f"encoder.{i}.bias"] = (b, a), (b,)
-    back = [*reversed(layers), n_channels]
-    for i, (a, b) in enumerate(zip(back[:-1], back[1:])):
-        if tied:
-            out[f"decoder_bias.{i}"] = (b,)
-        else:
-            out[f"decoder.{i}.weight"], out[f"decoder.{i}.bias"] = (b, a), (b,)
-    return out
-
-
 def _config_network(config: Mapping[str, Any], n_channels: int, p: Path) -> dict[str, tuple[int, ...]] | None:
     """The ``network.*`` arrays (name -> shape) the training configuration implies; None if it lacks a setting they depend on."""
     if not all(k in config for k in ("layers", "latent", "tied", "noise", "noise_input")):

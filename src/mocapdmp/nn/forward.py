@@ -1,0 +1,119 @@
+"""The trained autoencoder's forward pass in numpy, from its state dict.
+
+Running a trained model (``generate``, ``evaluate``, ``interpolate``,
+``plot``, ``reconstruct --method dae``) needs only the network's forward
+pass: a few small matrix products. Doing them in numpy spares those
+commands importing torch (about 1.5 s of every start on a laptop). The
+arithmetic is :class:`~.autoencoder.Autoencoder`'s, in the same float32:
+tests/nn/test_forward.py holds the two equal to float32 rounding for every
+option (activation, tied weights, mask input, input scale).
+
+This module imports numpy only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.checkpoint import network_shapes
+from ..core.errors import DataError, UnknownNameError
+
+ACTIVATION_NAMES = ("tanh", "softsign", "sin")
+
+
+def _softsign(x: np.ndarray) -> np.ndarray:
+    return x / (1.0 + np.abs(x))
+
+
+_ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {"tanh": np.tanh, "softsign": _softsign, "sin": np.sin}
+
+
+@dataclass(frozen=True)
+class FrozenAutoencoder:
+    """An :class:`~.autoencoder.Autoencoder`'s encode and decode, on its weights as numpy arrays.
+
+    Parameters are those of the torch module (``layers`` the encoder sizes,
+    the last the latent size) plus ``state``, its ``state_dict()`` as arrays,
+    and ``input_scale``, the research's test-time scaling of the first layer.
+    """
+
+    n_channels: int
+    layers: tuple[int, ...]
+    state: Mapping[str, np.ndarray]
+    activation: str = "tanh"
+    tied: bool = False
+    mask_input: bool = False
+    input_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.activation not in _ACTIVATIONS:
+            raise UnknownNameError("activation", self.activation, ACTIVATION_NAMES)
+        want = network_shapes(self.n_channels, self.layers, tied=self.tied, mask_input=self.mask_input)
+        missing, extra = sorted(set(want) - set(self.state)), sorted(set(self.state) - set(want))
+        if missing or extra:
+            raise DataError(
+                "the network weights do not fit the network its config describes "
+                f"(missing: {', '.join(missing) or 'none'}; unexpected: {', '.join(extra) or 'none'})"
+            )
+        for name, shape in want.items():
+            if tuple(np.shape(self.state[name])) != shape:
+                raise DataError(
+                    f"the network weight {name} should have shape {shape} (the network its config describes), "
+                    f"got {tuple(np.shape(self.state[name]))}"
+                )
+        object.__setattr__(self, "state", {k: np.asarray(v, dtype=np.float32) for k, v in self.state.items()})
+
+    @classmethod
+    def of(cls, net: object) -> FrozenAutoencoder:
+        """The numpy forward pass of a torch :class:`~.autoencoder.Autoencoder` (its weights copied)."""
+        state = {k: v.detach().cpu().numpy() for k, v in net.state_dict().items()}  # type: ignore[attr-defined]
+        return cls(
+            n_channels=net.n_channels, layers=tuple(net.sizes), state=state, activation=net.act_name,  # type: ignore[attr-defined]
+            tied=net.tied, mask_input=net.mask_input, input_scale=float(net.input_scale),  # type: ignore[attr-defined]
+        )  # fmt: skip
+
+    @property
+    def latent(self) -> int:
+        return self.layers[-1]
+
+    def encode(self, x: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+        """Latent codes (..., latent) of normalised frames (..., C), float32; ``mask`` 1 where observed."""
+        x = np.asarray(x, dtype=np.float32)
+        if self.mask_input:
+            m = np.ones_like(x) if mask is None else np.asarray(mask, dtype=np.float32)
+            h = np.concatenate([x * m, m], axis=-1)
+        else:
+            h = x if mask is None else x * np.asarray(mask, dtype=np.float32)
+        act = _ACTIVATIONS[self.activation]
+        n = len(self.layers)
+        for i in range(n):
+            w = self.state[f"encoder.{i}.weight"]
+            if i == 0 and self.input_scale != 1.0:
+                w = w * np.float32(self.input_scale)
+            h = h @ w.T + self.state[f"encoder.{i}.bias"]
+            if i < n - 1:
+                h = act(h)
+        return h
+
+    def decode(self, z: np.ndarray) -> np.ndarray:
+        """Normalised frames (..., C) of latent codes (..., latent), float32."""
+        h = np.asarray(z, dtype=np.float32)
+        act = _ACTIVATIONS[self.activation]
+        n = len(self.layers)
+        for k in range(n):
+            if self.tied:
+                w = self.state[f"encoder.{n - 1 - k}.weight"]  # (out, in): the transpose maps back
+                if k == n - 1 and self.mask_input:
+                    w = w[:, : self.n_channels]
+                h = h @ w + self.state[f"decoder_bias.{k}"]
+            else:
+                h = h @ self.state[f"decoder.{k}.weight"].T + self.state[f"decoder.{k}.bias"]
+            if k < n - 1:
+                h = act(h)
+        return h
+
+
+__all__ = ["ACTIVATION_NAMES", "FrozenAutoencoder"]
