@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError, DataError, UnknownNameError
+from .filtering import butter_lowpass, filtfilt
 from .skeleton import Skeleton
 
 
@@ -214,13 +215,10 @@ def resample_values(
         return values.copy()
     x = values
     if ratio < 1.0 and n_in > 12:
-        from scipy import signal  # a second to import: only downsampling pays it
-
-        b, a = signal.butter(4, ratio)  # cut-off at the new Nyquist rate (fraction of old Nyquist)
+        b, a = butter_lowpass(4, ratio)  # cut-off at the new Nyquist rate (fraction of old Nyquist)
         padlen = min(3 * max(len(a), len(b)) * 4, n_in - 1)
-        ok = np.isfinite(x)
-        if ok.all():
-            x = signal.filtfilt(b, a, x, axis=0, padtype="odd", padlen=padlen)
+        if np.isfinite(x).all():
+            x = filtfilt(b, a, x, padlen)
     t_in = np.arange(n_in, dtype=np.float64)
     if n_in < 4:
         out = np.empty((n_out,) + x.shape[1:])
