@@ -42,6 +42,14 @@ def test_each_kind_trains_saves_loads_evaluates_generates(walk_short, tmp_path, 
     np.testing.assert_array_equal(z, model.encode(walk_short.select(model.channels).values))
     result = evaluate(again, [walk_short])
     assert np.isfinite(result.mean_rmse_deg) and result.motions[0].frames == 150
+    # the decoder goal poses and reconstruction optimise through: decode in normalised units, and its gradient
+    x, pullback = again.decode_vjp(z[:5])
+    mean, std = again.normaliser
+    np.testing.assert_allclose(x * std + mean, again.decode(z[:5]), rtol=0, atol=1e-4 * std.max())  # float32 decode
+    rng = np.random.default_rng(0)
+    d, g, eps = rng.normal(size=z[:5].shape), rng.normal(size=x.shape), 1e-5
+    slope = (np.sum(g * again.decode_vjp(z[:5] + eps * d)[0]) - np.sum(g * again.decode_vjp(z[:5] - eps * d)[0])) / (2 * eps)
+    np.testing.assert_allclose(np.sum(pullback(g) * d), slope, rtol=1e-6)  # central difference: O(eps^2)
     if isinstance(again, NeuralModel):
         hist = again.history["total"]
         assert len(hist) == kw["steps"] and hist[-1] < hist[0]  # the loss falls

@@ -161,3 +161,25 @@ def test_options_out_of_range_are_refused(model):
     with pytest.raises(ConfigError, match="prior: expected a finite number >= 0, got -0.5"):
         Latent.fit(model, LatentOptions(prior=-0.5))  # an Options object is checked too
     assert Latent.fit(model, {"prior": "0", "harmonics": "0", "anchor": "none"}).options.prior == 0.0
+
+
+@pytest.mark.parametrize("rhythmic", [False, True])
+def test_the_prior_residual_and_its_adjoint(model, unseen, rhythmic):
+    """The DMP prior's residual is affine in the path and its adjoint is the transpose of its linear part.
+
+    ``r(a Z1 + b Z2) - r(0) == a (r(Z1) - r(0)) + b (r(Z2) - r(0))`` and
+    ``<r(Z) - r(0), G> == <Z, adjoint(G)>`` for random paths: the solver's
+    gradient of the prior term, ``2 adjoint(r)``, is then exact.
+    """
+    from mocapdmp.models.reconstruction.latent import fresh_prior
+
+    T, dt = 60, 1.0 / model.fps
+    prior = fresh_prior(model, T, dt, 1.1 if rhythmic else None, harmonics=2)
+    residual = prior.smoother()
+    rng = np.random.default_rng(0)
+    Z, Z2, G = rng.normal(size=(3, T, 4))
+    r, adjoint = residual(Z)
+    r0 = residual(np.zeros_like(Z))[0]
+    np.testing.assert_allclose(residual(2.0 * Z - 0.5 * Z2)[0] - r0, 2.0 * (r - r0) - 0.5 * (residual(Z2)[0] - r0), atol=1e-9)
+    lhs, rhs = np.sum((r - r0) * G), np.sum(Z * adjoint(G))
+    assert abs(lhs - rhs) <= 1e-9 * (abs(lhs) + 1.0)

@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
-import torch
 
 from mocapdmp.core.checkpoint import Checkpoint
 from mocapdmp.models.base import Model
@@ -34,8 +33,8 @@ class ToyScaledModel(Model):
     def decode(self, z: np.ndarray) -> np.ndarray:
         return np.asarray(z, dtype=np.float64) * self.std_ + self.mean_
 
-    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
-        return z
+    def decode_vjp(self, z: np.ndarray):  # type: ignore[no-untyped-def]
+        return np.asarray(z, dtype=np.float64), lambda g: np.asarray(g, dtype=np.float64)
 
     @property
     def normaliser(self) -> tuple[np.ndarray, np.ndarray]:

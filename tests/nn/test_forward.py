@@ -70,3 +70,20 @@ def test_weights_that_do_not_fit_are_one_data_error():
         FrozenAutoencoder(C, (9, 3), {**state, "encoder.0.weight": np.zeros((9, 8))})
     with pytest.raises(UnknownNameError):
         FrozenAutoencoder(C, (9, 3), state, activation="relu")
+
+
+@pytest.mark.parametrize("name", list(NETWORKS))
+def test_decode_vjp_is_the_torch_gradient(name):
+    """The pullback equals torch's autograd through the same network in float64."""
+    net = torch_net(0, **NETWORKS[name]).double()
+    frozen = FrozenAutoencoder.of(net)
+    rng = np.random.default_rng(2)
+    z = rng.normal(size=(6, net.latent))
+    g = rng.normal(size=(6, C))
+    x, pullback = frozen.decode_vjp(z)
+    zt = torch.tensor(z, requires_grad=True)
+    out = net.decode(zt)
+    (out * torch.as_tensor(g)).sum().backward()
+    # the weights are float32 in both (copied as such); the arithmetic is float64 in both
+    np.testing.assert_allclose(x, out.detach().numpy(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(pullback(g), zt.grad.numpy(), rtol=0, atol=1e-12)

@@ -1,8 +1,9 @@
 """What every model kind shares: DMPs in a (latent) space between an encoder and a decoder.
 
 A model maps the modelled channels to a space where its DMPs live
-(``encode``) and back (``decode``, and ``decode_torch``, the same decoder as
-a differentiable torch function for optimising in that space). For the
+(``encode``) and back (``decode``, and ``decode_vjp``, the same decoder to
+normalised channels with its vector-Jacobian product, for optimising in
+that space). For the
 per-joint model both are the identity; for PCA they are linear; for the
 autoencoders they are networks. Everything else is written once, here, on
 top of those: generation (roll a movement's DMP out and decode), free
@@ -15,8 +16,9 @@ new model kind is one new file and one line in :mod:`.registry`.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -36,9 +38,6 @@ from .data import DEFAULT_LABEL, TrainingData, coded_values, model_values, sourc
 from .periodic import angle_weights, joint_limits
 from .physics import Grounding
 from .rootmotion import DERIVED, heading, integrate, travel_axes, turn_root
-
-if TYPE_CHECKING:
-    import torch
 
 DMP = DiscreteDMP | RhythmicDMP
 
@@ -117,7 +116,7 @@ class Model(ABC):
     """Base class of every model kind (see :mod:`mocapdmp.models.registry`).
 
     A kind implements :meth:`train`, :meth:`encode`, :meth:`decode`,
-    :meth:`decode_torch` and :attr:`normaliser`, and (if it learns arrays
+    :meth:`decode_vjp` and :attr:`normaliser`, and (if it learns arrays
     beyond its DMPs) :meth:`extra_params` / :meth:`_restore`.
     """
 
@@ -227,16 +226,19 @@ class Model(ABC):
         """DMP-space values (..., K) to channel values (..., C)."""
 
     @abstractmethod
-    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
-        """The decoder as a differentiable torch function, to *normalised* channels.
+    def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        """The decoder to *normalised* channels at ``z`` (..., K), float64, and its vector-Jacobian product.
 
-        ``decode(z) == decode_torch(z) * std + mean`` with ``(mean, std) = normaliser``.
+        Returns ``(x, pullback)``: ``decode(z) == x * std + mean`` with
+        ``(mean, std) = normaliser``, and ``pullback(g)`` is the gradient with
+        respect to ``z`` of ``sum(g * x)`` (goal poses and the ``latent``
+        reconstruction optimise through it).
         """
 
     @property
     @abstractmethod
     def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(mean, std)`` of the modelled channels, shape (C,) each: the units of :meth:`decode_torch`."""
+        """``(mean, std)`` of the modelled channels, shape (C,) each: the units of :meth:`decode_vjp`."""
 
     def encode_observed(self, values: np.ndarray, observed: np.ndarray) -> np.ndarray:
         """Latent codes (T, K) of frames (T, C) with entries missing (``observed`` False).

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -12,9 +13,6 @@ from .base import Model, Movement
 from .config import TrainConfig
 from .data import LabelData, TrainingData
 from .periodic import Rhythm, fit_dmp, label_rhythms, make_dmp, movement_extras
-
-if TYPE_CHECKING:
-    import torch
 
 __all__ = ["BasicDMPModel", "fit_movement", "fit_movements", "make_dmp"]
 
@@ -57,11 +55,9 @@ class BasicDMPModel(Model):
         frames = self.require_training_frames()
         return frames.mean(axis=0), np.maximum(frames.std(axis=0), STD_FLOOR)
 
-    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
-        import torch
-
-        mean, std = (torch.as_tensor(a, dtype=z.dtype, device=z.device) for a in self.normaliser)
-        return (z - mean) / std
+    def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        mean, std = self.normaliser
+        return (np.asarray(z, dtype=np.float64) - mean) / std, lambda g: np.asarray(g, dtype=np.float64) / std
 
     @classmethod
     def train(

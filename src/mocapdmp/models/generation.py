@@ -2,7 +2,7 @@
 
 The rollout itself is the model's (:meth:`mocapdmp.models.Model.rollout_latent`,
 ``generate``, ``complete``); everything here uses only the model interface
-(``encode``, ``decode_torch``, ``normaliser``, the movements' DMPs).
+(``encode``, ``decode_vjp``, ``normaliser``, the movements' DMPs).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from ..core.skeleton import is_rotation
 from ..dmp import DiscreteDMP, RhythmicDMP, canonical_phase, rollout_varying
 from .base import Model
 from .data import model_values
+from .minimise import minimise
 
 State = tuple[np.ndarray, np.ndarray]
 
@@ -76,8 +77,6 @@ def solve_goal(
     the requested joints' coded rotations (:meth:`Model.model_pose`), and
     the residuals are measured on the Euler angles asked for.
     """
-    import torch  # only a goal pose needs torch (a model of no network generates without it)
-
     if not pose:
         raise ConfigError("no goal pose given")
     unknown = [c for c in pose if c not in model.source_channels]
@@ -88,22 +87,19 @@ def solve_goal(
     targets = model.model_pose(pose, g0)
     idx = [model.channels.index(c) for c in targets]
     target = np.array([targets[c] for c in targets], dtype=np.float64)
-    tn = torch.as_tensor((target - mean[idx]) / std[idx], dtype=torch.float32)
-    w = torch.as_tensor(std[idx] ** 2 / np.mean(std[idx] ** 2), dtype=torch.float32)
-    g = torch.nn.Parameter(torch.as_tensor(g0, dtype=torch.float32))
-    g0_t = torch.as_tensor(g0, dtype=torch.float32)
+    tn = (target - mean[idx]) / std[idx]
+    w = std[idx] ** 2 / np.mean(std[idx] ** 2)
     scale = float(np.var(g0)) + 1e-9
-    opt = torch.optim.LBFGS([g], lr=1.0, max_iter=iterations, tolerance_change=1e-12, line_search_fn="strong_wolfe")
 
-    def closure() -> torch.Tensor:
-        opt.zero_grad()
-        out = model.decode_torch(g[None])[0]
-        loss = ((out[idx] - tn).square() * w).mean() + ridge * (g - g0_t).square().mean() / scale
-        loss.backward()
-        return loss
+    def objective(g: np.ndarray) -> tuple[float, np.ndarray]:
+        out, pullback = model.decode_vjp(g[None])
+        diff = out[0, idx] - tn
+        loss = float(np.mean(diff**2 * w)) + ridge * float(np.mean((g - g0) ** 2)) / scale
+        g_out = np.zeros_like(out)
+        g_out[0, idx] = 2.0 * diff * w / len(idx)
+        return loss, pullback(g_out)[0] + (2.0 * ridge / (len(g) * scale)) * (g - g0)
 
-    opt.step(closure)
-    goal = g.detach().double().numpy()
+    goal = minimise(objective, g0.copy(), iterations, ftol=1e-12)
     requested = np.array([pose[c] for c in pose], dtype=np.float64)
     return GoalSolution(
         goal=goal, channels=tuple(pose), target=requested, residual_deg=model.pose_error(goal, pose),

@@ -20,14 +20,15 @@ Every loss can add ``mu`` times the mean absolute latent value
 (``--sparsity``), and the encoder can be trained on corrupted inputs
 (``--noise``): the denoising variants.
 
-A trained model runs its network in numpy (:class:`~mocapdmp.nn.forward.FrozenAutoencoder`):
-loading a checkpoint and encoding, decoding or generating imports no torch.
-The torch module is built from the same weights on first need (training on,
-or optimising through the decoder: :meth:`NeuralModel.decode_torch`).
+A trained model runs its network in numpy (:class:`~mocapdmp.nn.forward.FrozenAutoencoder`),
+its decoder's gradient included: loading a checkpoint, generating, goal
+poses and reconstruction import no torch. The torch module is built from
+the same weights only to train on (``--resume``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -43,8 +44,6 @@ from .config import TrainConfig
 from .data import TrainingData
 
 if TYPE_CHECKING:
-    import torch
-
     from ..nn import Autoencoder
 
 
@@ -140,9 +139,8 @@ class NeuralModel(Model):
     def decode(self, z: np.ndarray) -> np.ndarray:
         return self.denormalise(self.forward().decode(z))
 
-    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
-        net = self._net()
-        return net.decode(z.to(next(net.parameters()).device))
+    def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        return self.forward().decode_vjp(z)
 
     @property
     def normaliser(self) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar
+from collections.abc import Callable
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -15,9 +16,6 @@ from .base import Model
 from .basic import fit_movements
 from .config import TrainConfig
 from .data import TrainingData
-
-if TYPE_CHECKING:
-    import torch
 
 
 @dataclass
@@ -48,10 +46,9 @@ class PCADMPModel(Model):
     def normaliser(self) -> tuple[np.ndarray, np.ndarray]:
         return self.mean_, self.std_
 
-    def decode_torch(self, z: torch.Tensor) -> torch.Tensor:
-        import torch
-
-        return z @ torch.as_tensor(self.components_, dtype=z.dtype, device=z.device)
+    def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        W = self.components_
+        return np.asarray(z, dtype=np.float64) @ W, lambda g: np.asarray(g, dtype=np.float64) @ W.T
 
     def extra_params(self) -> dict[str, np.ndarray]:
         return {"components": self.components_}

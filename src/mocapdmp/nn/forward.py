@@ -30,6 +30,13 @@ def _softsign(x: np.ndarray) -> np.ndarray:
 
 _ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {"tanh": np.tanh, "softsign": _softsign, "sin": np.sin}
 
+# each activation's derivative, from its input a and output h = act(a)
+_SLOPES: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+    "tanh": lambda a, h: 1.0 - h * h,
+    "softsign": lambda a, h: 1.0 / (1.0 + np.abs(a)) ** 2,
+    "sin": lambda a, h: np.cos(a),
+}
+
 
 @dataclass(frozen=True)
 class FrozenAutoencoder:
@@ -98,22 +105,59 @@ class FrozenAutoencoder:
                 h = act(h)
         return h
 
-    def decode(self, z: np.ndarray) -> np.ndarray:
-        """Normalised frames (..., C) of latent codes (..., latent), float32."""
-        h = np.asarray(z, dtype=np.float32)
-        act = _ACTIVATIONS[self.activation]
+    def decoder_layers(self, dtype: type = np.float32) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The decoder as ``(W, b)`` per layer, applied as ``h @ W + b`` (activation between layers), in ``dtype``."""
         n = len(self.layers)
+        out = []
         for k in range(n):
             if self.tied:
                 w = self.state[f"encoder.{n - 1 - k}.weight"]  # (out, in): the transpose maps back
                 if k == n - 1 and self.mask_input:
                     w = w[:, : self.n_channels]
-                h = h @ w + self.state[f"decoder_bias.{k}"]
+                b = self.state[f"decoder_bias.{k}"]
             else:
-                h = h @ self.state[f"decoder.{k}.weight"].T + self.state[f"decoder.{k}.bias"]
-            if k < n - 1:
+                w, b = self.state[f"decoder.{k}.weight"].T, self.state[f"decoder.{k}.bias"]
+            out.append((np.asarray(w, dtype=dtype), np.asarray(b, dtype=dtype)))
+        return out
+
+    def decode(self, z: np.ndarray) -> np.ndarray:
+        """Normalised frames (..., C) of latent codes (..., latent), float32."""
+        h = np.asarray(z, dtype=np.float32)
+        act = _ACTIVATIONS[self.activation]
+        layers = self.decoder_layers()
+        for k, (w, b) in enumerate(layers):
+            h = h @ w + b
+            if k < len(layers) - 1:
                 h = act(h)
         return h
+
+    def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+        """:meth:`decode` in float64 at ``z`` (..., latent), and its vector-Jacobian product.
+
+        Returns ``(x, pullback)``: ``pullback(g)`` is the gradient with respect
+        to ``z`` of ``sum(g * x)``, for ``g`` of the shape of ``x``.
+        """
+        act, slope = _ACTIVATIONS[self.activation], _SLOPES[self.activation]
+        layers = self.decoder_layers(np.float64)
+        h = np.asarray(z, dtype=np.float64)
+        slopes = []
+        for k, (w, b) in enumerate(layers):
+            a = h @ w + b
+            if k < len(layers) - 1:
+                h = act(a)
+                slopes.append(slope(a, h))
+            else:
+                h = a
+
+        def pullback(g: np.ndarray) -> np.ndarray:
+            g = np.asarray(g, dtype=np.float64)
+            for k in range(len(layers) - 1, -1, -1):
+                if k < len(layers) - 1:
+                    g = g * slopes[k]
+                g = g @ layers[k][0].T
+            return g
+
+        return h, pullback
 
 
 __all__ = ["ACTIVATION_NAMES", "FrozenAutoencoder"]

@@ -26,7 +26,9 @@ the decoder supplies what the rest of the body implies, the residual what
 this recording's own earlier cycles showed about the channel. ``Z`` starts
 from the encoder's reading of the observed frames (``dae`` for a denoising
 model) and is held near it (option ``anchor``) when the missing channels
-are missing in every frame; solved jointly with L-BFGS.
+are missing in every frame; solved jointly with L-BFGS (scipy's L-BFGS-B,
+in float64, through the model's :meth:`~mocapdmp.models.base.Model.decode_vjp`:
+no torch).
 """
 
 from __future__ import annotations
@@ -36,12 +38,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import torch
 
 from ...core.errors import DataError, UnknownNameError
 from ...core.options import bounded
 from ...dmp import DiscreteDMP, RhythmicDMP, canonical_phase, estimate_period, fourier_design, rollout_operator
 from ..base import Model, Movement
+from ..minimise import minimise
 from .method import Filled, Method
 
 PRIOR_DMPS = ("model", "fresh")
@@ -119,28 +121,54 @@ class DMPPrior:
     strength: float = 0.0
     regularization: float = 1e-6
 
-    def smoother(self, dtype: torch.dtype = torch.float32) -> Callable[[torch.Tensor], torch.Tensor]:
-        """``fit(Z)``: the DMP's closest rollout to ``Z`` (T, K) from ``Z``'s own start, differentiable."""
+    def smoother(self) -> Callable[[np.ndarray], tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]]:
+        """``Z -> (Z - fit(Z), adjoint)``: how far the path ``Z`` (T, K) is from the DMP's closest rollout to it.
+
+        ``fit(Z)`` is the DMP fitted in closed form to ``Z`` and rolled out
+        from ``Z``'s own start (position, velocity by numpy.gradient's edge
+        rule, goal): an affine map of ``Z``. ``adjoint(G)`` applies the
+        transpose of the residual's linear part, so the gradient of
+        ``sum(r ** 2)`` is ``2 * adjoint(r)``. Everything is in the factored
+        form (T x N bases, T x 2 start response): no T x T matrix.
+        """
         A = self.R @ self.basis
         G = A.T @ A
         N = G.shape[0]
         scale = np.trace(G) / N if np.trace(G) > 0 else 1.0
         strength = self.strength if self.w0 is not None else 0.0
-        solve = np.linalg.inv(G + (self.regularization + strength) * scale * np.eye(N))
-        A_t, solve_t, P_t = (torch.as_tensor(np.array(a), dtype=dtype) for a in (A, solve, self.P))
-        rg = torch.as_tensor(self.R.sum(axis=1) * self.alpha * self.beta, dtype=dtype)
-        pull = None if not strength else torch.as_tensor(strength * scale * self.w0, dtype=dtype)
+        S = np.linalg.inv(G + (self.regularization + strength) * scale * np.eye(N))
+        P0, P1 = self.P[:, :1], self.P[:, 1:2]
+        rg = (self.R.sum(axis=1) * self.alpha * self.beta)[:, None]
+        pull = 0.0 if not strength else S @ (strength * scale * self.w0)
+        edge = np.array([-1.5, 2.0, -0.5]) / self.dt  # numpy.gradient's edge rule for the start velocity
+        last = self.goal == "last"
 
-        def fit(Z: torch.Tensor) -> torch.Tensor:
-            zd0 = (-1.5 * Z[0] + 2.0 * Z[1] - 0.5 * Z[2]) / self.dt  # numpy.gradient's edge rule
-            g = Z[-1] if self.goal == "last" else Z.mean(dim=0)
-            free = P_t[:, :1] * Z[:1] + P_t[:, 1:] * zd0[None] + rg[:, None] * g[None]
-            rhs = A_t.T @ (Z - free)
-            if pull is not None:
-                rhs = rhs + pull
-            return free + A_t @ (solve_t @ rhs)
+        def free(Z: np.ndarray) -> np.ndarray:
+            g = Z[-1] if last else Z.mean(axis=0)
+            return P0 * Z[:1] + P1 * (edge @ Z[:3])[None] + rg * g[None]
 
-        return fit
+        def free_t(Gm: np.ndarray) -> np.ndarray:
+            out = np.zeros_like(Gm)
+            out[0] += P0[:, 0] @ Gm
+            out[:3] += edge[:, None] * (P1[:, 0] @ Gm)[None]
+            goal = rg[:, 0] @ Gm
+            if last:
+                out[-1] += goal
+            else:
+                out += goal[None] / Gm.shape[0]
+            return out
+
+        def residual(Z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
+            f = free(Z)
+            fit = f + A @ (S @ (A.T @ (Z - f)) + pull)
+
+            def adjoint(Gm: np.ndarray) -> np.ndarray:
+                H = A @ (S.T @ (A.T @ Gm))
+                return Gm - (free_t(Gm) + H - free_t(H))
+
+            return Z - fit, adjoint
+
+        return residual
 
 
 def _make_prior(basis: np.ndarray, dt: float, alpha: float, beta: float, tau: float, goal: str, **kw: Any) -> DMPPrior:
@@ -252,19 +280,14 @@ class Latent(Method):
         mean, std = model.normaliser
         z_start = model.encode_observed(values, observed)
         xn = np.where(observed, (values - mean) / std, 0.0)
-        w = std**2 / np.mean(std**2)
-        f32 = torch.float32
-        x_t = torch.as_tensor(xn, dtype=f32)
-        m_t = torch.as_tensor(observed * w, dtype=f32)
+        m = observed * (std**2 / np.mean(std**2))  # the data term weights channels by their variance (degrees)
         n_obs = float(observed.sum())
         anchor = o.anchor
         if anchor is None:
             partly = ~observed.all(axis=0)
             anchor = 30.0 if partly.any() and not observed[:, partly].any() else 0.0
-        Z = torch.nn.Parameter(torch.as_tensor(z_start, dtype=f32))
-        z_anchor = torch.as_tensor(z_start, dtype=f32)
+        K = z_start.shape[1]
         z_scale = float(np.var(z_start)) + 1e-9
-        params = [Z]
         period = observed_period(values, observed, dt) if (o.harmonics > 0 or o.prior > 0) else None
         smooth = None
         used = "none"
@@ -279,38 +302,41 @@ class Latent(Method):
                     notes.append("latent: the motion's movement is not known (no label): a DMP of the recording is the prior")
                 prior = fresh_prior(model, T, dt, period, o.harmonics)
                 used = "fresh"
-            smooth = prior.smoother(f32)
+            smooth = prior.smoother()
         use_residual = period is not None and o.harmonics > 0 and not observed.all()
-        if use_residual:
-            F = torch.as_tensor(fourier_design(T, dt, period, o.harmonics), dtype=f32)
-            gram = float((F.T @ F).diagonal().mean())
-            C = torch.nn.Parameter(torch.zeros(F.shape[1], values.shape[1], dtype=f32))
-            params.append(C)
-        opt = torch.optim.LBFGS(params, lr=1.0, max_iter=o.iterations, tolerance_change=1e-10, line_search_fn="strong_wolfe")
+        F = fourier_design(T, dt, period, o.harmonics) if use_residual else np.zeros((T, 0))
+        gram = float((F.T @ F).diagonal().mean()) if use_residual else 0.0
+        n_z, C = T * K, values.shape[1]
 
-        def predict() -> torch.Tensor:
-            out = model.decode_torch(Z)
-            return out + F @ C if use_residual else out
-
-        def closure() -> torch.Tensor:
-            opt.zero_grad()
-            loss = ((predict() - x_t).square() * m_t).sum() / n_obs
+        def objective(theta: np.ndarray) -> tuple[float, np.ndarray]:
+            Z, coef = theta[:n_z].reshape(T, K), theta[n_z:].reshape(F.shape[1], C)
+            decoded, pullback = model.decode_vjp(Z)
+            diff = decoded + F @ coef - xn
+            loss = float(np.sum(diff**2 * m)) / n_obs
+            g_out = 2.0 * diff * m / n_obs
+            gZ, gC = pullback(g_out), F.T @ g_out
             if smooth is not None:
-                loss = loss + o.prior * (Z - smooth(Z)).square().mean() / z_scale
+                r, adjoint = smooth(Z)
+                loss += o.prior * float(np.mean(r**2)) / z_scale
+                gZ = gZ + (2.0 * o.prior / (n_z * z_scale)) * adjoint(r)
             if use_residual:
-                loss = loss + o.residual_ridge * gram * C.square().sum() / n_obs
+                loss += o.residual_ridge * gram * float(np.sum(coef**2)) / n_obs
+                gC = gC + (2.0 * o.residual_ridge * gram / n_obs) * coef
             if anchor > 0:
-                loss = loss + anchor * (Z - z_anchor).square().mean() / z_scale
-            loss.backward()
-            return loss
+                d = Z - z_start
+                loss += anchor * float(np.mean(d**2)) / z_scale
+                gZ = gZ + (2.0 * anchor / (n_z * z_scale)) * d
+            return loss, np.concatenate([gZ.ravel(), gC.ravel()])
 
-        opt.step(closure)
-        with torch.no_grad():
-            out = predict().double().cpu().numpy() * std + mean
-            decoded = model.decode_torch(Z).double().cpu().numpy() * std + mean
-            residual = (F @ C).double().cpu().numpy() * std if use_residual else None
-            z = Z.detach().double().cpu().numpy()
-        return LatentSolution(values=out, z=z, decoded=decoded, residual=residual, prior=used, notes=tuple(notes))
+        theta = minimise(objective, np.concatenate([z_start.ravel(), np.zeros(F.shape[1] * C)]), o.iterations)
+        z = theta[:n_z].reshape(T, K)
+        decoded = model.decode_vjp(z)[0]
+        residual = F @ theta[n_z:].reshape(F.shape[1], C) if use_residual else None
+        out = (decoded if residual is None else decoded + residual) * std + mean
+        return LatentSolution(
+            values=out, z=z, decoded=decoded * std + mean, residual=None if residual is None else residual * std,
+            prior=used, notes=tuple(notes),
+        )  # fmt: skip
 
     def _movement(self, label: str | None) -> Movement | None:
         if label is not None and label in self.model.movements:
