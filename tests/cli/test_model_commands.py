@@ -165,11 +165,11 @@ def test_generate_interpolate_export_bvh(cmu35, tmp_path):
 
 @pytest.mark.parametrize("kind", ["dmp", "aedmp"])
 def test_running_a_trained_model_imports_no_torch(cmu35, tmp_path, kind):
-    """`generate`, `evaluate` and `reconstruct --method dae` start without torch (issue 15).
+    """`generate` (with a goal pose too), `evaluate` and `reconstruct` start without torch (issue 15).
 
-    A DMP per joint has no network; the autoencoders run theirs in numpy
-    (:mod:`mocapdmp.nn.forward`). Only training and the methods that optimise
-    through the decoder (`reconstruct --method latent`, `generate --goal`) load torch.
+    A DMP per joint has no network; the autoencoders run theirs, and its
+    gradient for the solvers, in numpy (:mod:`mocapdmp.nn.forward`). Only
+    training loads torch.
     """
     import subprocess
     import sys
@@ -185,10 +185,13 @@ def test_running_a_trained_model_imports_no_torch(cmu35, tmp_path, kind):
         "print('torch' in sys.modules)"
     )
     commands = [["generate", model, "--cycles", "2", "--out", tmp_path / "g.amc"],
-                ["evaluate", model, walk, "--asf", asf, "--fps", "30"]]  # fmt: skip
+                ["generate", model, "--goal", "rtibia.rx=40", "--out", tmp_path / "goal.amc"],
+                ["evaluate", model, walk, "--asf", asf, "--fps", "30"],
+                ["reconstruct", model, walk, "--asf", asf, "--fps", "30", "--missing", "right-leg",
+                 "--frames", "40:", "--out", tmp_path / "f.amc"]]  # fmt: skip
     if kind == "aedmp":
         commands.append(["reconstruct", model, walk, "--asf", asf, "--fps", "30", "--missing", "rtibia",
-                         "--method", "dae", "--out", tmp_path / "f.amc"])  # fmt: skip
+                         "--method", "dae", "--out", tmp_path / "dae.amc"])  # fmt: skip
     for args in commands:
         proc = subprocess.run([sys.executable, "-c", probe, *map(str, args)], capture_output=True, text=True)
         assert proc.returncode == 0, (args[0], proc.stderr)
