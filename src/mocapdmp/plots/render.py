@@ -230,7 +230,8 @@ def _frame_drawer(fig: Any, scene: _Scene, first: int) -> Callable[[int], np.nda
     draw the figure once and then, per frame, only what moves over it (the
     x axis that follows the root, the bones, the floor line and the frame
     drawn on them: blitting, in the order a full draw has them, so a frame
-    is the same picture); a 3D view moves its
+    is the same picture; the x label, which a full draw places below the
+    tick labels each time, stays where the layout put it); a 3D view moves its
     panes and grid with the camera and is drawn whole. The array is the
     canvas itself, valid until the next call.
     """
@@ -244,6 +245,9 @@ def _frame_drawer(fig: Any, scene: _Scene, first: int) -> Callable[[int], np.nda
     if blit:
         for artist in (a for group in moving for a in group):
             artist.set_animated(True)
+        for ax in scene.axes:  # the x label held where the layout put it: not re-placed from the tick labels each frame
+            label = ax.xaxis.label
+            ax.xaxis.set_label_coords(*label.get_position(), transform=label.get_transform())
         canvas.draw()
         background = canvas.copy_from_bbox(fig.bbox)
 
