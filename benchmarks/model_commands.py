@@ -30,8 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from _report import CMU35, ROOT, machine, table, today, update_section
-from startup import CLI, run_once
+from _report import CMU35, machine, table, today, update_section
+from startup import CLI, add_tree_arguments, run_once, source_trees
 
 WALKS = [f"35_{n:02d}" for n in range(1, 7)]
 RUNS = [f"35_{n:02d}" for n in range(17, 24) if n != 18]
@@ -59,15 +59,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--steps", type=int, default=300, help="training steps of the model the commands run")
-    parser.add_argument("--src", type=Path, default=ROOT / "src", help="the mocapdmp source tree to measure")
-    parser.add_argument("--before", type=Path, default=None, help="another source tree, measured alike")
-    parser.add_argument("--before-label", default="before", help="its name in the table, e.g. a commit")
-    parser.add_argument("--before-python", default=sys.executable, help="the interpreter (environment) for --before")
+    add_tree_arguments(parser)
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     args = parser.parse_args()
     t_all = time.perf_counter()
     plain = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")}
-    trees = {"now": (args.src, sys.executable)} | ({args.before_label: (args.before, args.before_python)} if args.before else {})
+    trees = source_trees(args)
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         data, model = tmp / "walk-run.h5", tmp / "dae.h5"

@@ -101,13 +101,24 @@ def run_once(argv: list[str], env: dict[str, str], remove: Path | None = None) -
 _cpu_before = [0.0]  # children's CPU time so far: each run's is the difference
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7)
+def add_tree_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--src`` (the tree to measure), and ``--before``, ``--before-label``, ``--before-python`` (another, alike)."""
     parser.add_argument("--src", type=Path, default=ROOT / "src", help="the mocapdmp source tree to measure")
     parser.add_argument("--before", type=Path, default=None, help="another source tree, measured alike")
     parser.add_argument("--before-label", default="before", help="its name in the table, e.g. a commit")
     parser.add_argument("--before-python", default=sys.executable, help="the interpreter (environment) for --before")
+
+
+def source_trees(args: argparse.Namespace) -> dict[str, tuple[Path, str]]:
+    """Label -> (source tree, interpreter): ``now`` and, with ``--before``, the other tree."""
+    now = {"now": (args.src, sys.executable)}
+    return now | ({args.before_label: (args.before, args.before_python)} if args.before else {})
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    add_tree_arguments(parser)
     parser.add_argument("--no-write", action="store_true", help="print only; leave docs/benchmarks.md alone")
     args = parser.parse_args()
     t_all = time.perf_counter()
@@ -122,7 +133,7 @@ def main() -> None:
         reader = tmp / "line_reader.py"
         reader.write_text(LINE_READER)
         out = tmp / "out.h5"
-        trees = {"now": (args.src, py)} | ({args.before_label: (args.before, args.before_python)} if args.before else {})
+        trees = source_trees(args)
         plain = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")}
         jobs: dict[str, tuple[list[str], dict[str, str], Path | None]] = {
             "bare": ([py, "-c", "import numpy, h5py"], plain, None),
