@@ -183,3 +183,18 @@ def test_the_prior_residual_and_its_adjoint(model, unseen, rhythmic):
     np.testing.assert_allclose(residual(2.0 * Z - 0.5 * Z2)[0] - r0, 2.0 * (r - r0) - 0.5 * (residual(Z2)[0] - r0), atol=1e-9)
     lhs, rhs = np.sum((r - r0) * G), np.sum(Z * adjoint(G))
     assert abs(lhs - rhs) <= 1e-9 * (abs(lhs) + 1.0)
+
+
+@pytest.mark.parametrize("options", [{}, {"dmp": "fresh", "anchor": 5.0}, {"harmonics": 0}])
+def test_the_objective_gradient_is_exact(model, view, options):
+    """The solver's gradient (decoder pullback, prior adjoint, residual, anchor) against central differences."""
+    latent = Latent.fit(model, {k: str(v) for k, v in options.items()})
+    objective, x0, _ = latent.problem(view.values, view.observed, 1.0 / model.fps, "walk")
+    rng = np.random.default_rng(0)
+    theta = x0 + 0.1 * rng.normal(size=x0.shape)  # away from the start, where every term has a slope
+    _, grad = objective(theta)
+    for _ in range(3):
+        d = rng.normal(size=theta.shape)
+        eps = 1e-6
+        slope = (objective(theta + eps * d)[0] - objective(theta - eps * d)[0]) / (2 * eps)
+        np.testing.assert_allclose(grad @ d, slope, rtol=1e-5)

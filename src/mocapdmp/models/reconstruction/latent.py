@@ -273,6 +273,19 @@ class Latent(Method):
 
     def solve(self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None) -> LatentSolution:
         """The latent path (and periodic residual) that explain ``values`` (T, C) where ``observed``; see :meth:`fill`."""
+        objective, x0, solution = self.problem(values, observed, dt, label)
+        return solution(minimise(objective, x0, self.options.iterations))
+
+    def problem(
+        self, values: np.ndarray, observed: np.ndarray, dt: float, label: str | None = None
+    ) -> tuple[Callable[[np.ndarray], tuple[float, np.ndarray]], np.ndarray, Callable[[np.ndarray], LatentSolution]]:
+        """What :meth:`solve` minimises: ``(objective, x0, solution)``.
+
+        ``objective(theta)`` is the loss and its gradient at the flat vector
+        ``theta`` (the latent path, then the residual's coefficients), ``x0``
+        the start (the encoder's latents, no residual) and ``solution(theta)``
+        the :class:`LatentSolution` at ``theta``.
+        """
         o = self.options
         model = self.model
         T = values.shape[0]
@@ -328,15 +341,17 @@ class Latent(Method):
                 gZ = gZ + (2.0 * anchor / (n_z * z_scale)) * d
             return loss, np.concatenate([gZ.ravel(), gC.ravel()])
 
-        theta = minimise(objective, np.concatenate([z_start.ravel(), np.zeros(F.shape[1] * C)]), o.iterations)
-        z = theta[:n_z].reshape(T, K)
-        decoded = model.decode_vjp(z)[0]
-        residual = F @ theta[n_z:].reshape(F.shape[1], C) if use_residual else None
-        out = (decoded if residual is None else decoded + residual) * std + mean
-        return LatentSolution(
-            values=out, z=z, decoded=decoded * std + mean, residual=None if residual is None else residual * std,
-            prior=used, notes=tuple(notes),
-        )  # fmt: skip
+        def solution(theta: np.ndarray) -> LatentSolution:
+            z = theta[:n_z].reshape(T, K)
+            decoded = model.decode_vjp(z)[0]
+            residual = F @ theta[n_z:].reshape(F.shape[1], C) if use_residual else None
+            out = (decoded if residual is None else decoded + residual) * std + mean
+            return LatentSolution(
+                values=out, z=z, decoded=decoded * std + mean, residual=None if residual is None else residual * std,
+                prior=used, notes=tuple(notes),
+            )  # fmt: skip
+
+        return objective, np.concatenate([z_start.ravel(), np.zeros(F.shape[1] * C)]), solution
 
     def _movement(self, label: str | None) -> Movement | None:
         if label is not None and label in self.model.movements:
