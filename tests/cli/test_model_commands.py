@@ -179,10 +179,14 @@ def test_running_a_trained_model_imports_no_torch(cmu35, tmp_path, kind):
     settings = ["--model", "dmp", "--basis", 10] if kind == "dmp" else ["--steps", 3, "--noise", "limbs"]
     r = run("train", walk, "--asf", asf, "--fps", 30, "--rhythmic", *settings, "--out", model)
     assert r.exit_code == 0, r.stderr
+    # one process runs the commands one after another (as the console script would each), saying after each
+    # whether torch has been imported so far
     probe = (
-        "import sys\nfrom mocapdmp.cli import main\n"
-        "try:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
-        "print('torch' in sys.modules)"
+        "import json, sys\nfrom mocapdmp.cli import main\n"
+        "for args in json.loads(sys.argv[1]):\n"
+        "    sys.argv = ['mocapdmp', *args]\n"
+        "    try:\n        main()\n    except SystemExit as e:\n        assert not e.code, (args[0], e.code)\n"
+        "    print('TORCH', args[0], 'torch' in sys.modules)"
     )
     commands = [["generate", model, "--cycles", "2", "--out", tmp_path / "g.amc"],
                 ["generate", model, "--goal", "rtibia.rx=40", "--out", tmp_path / "goal.amc"],
@@ -192,8 +196,9 @@ def test_running_a_trained_model_imports_no_torch(cmu35, tmp_path, kind):
     if kind == "aedmp":
         commands.append(["reconstruct", model, walk, "--asf", asf, "--fps", "30", "--missing", "rtibia",
                          "--method", "dae", "--out", tmp_path / "dae.amc"])  # fmt: skip
-    for args in commands:
-        proc = subprocess.run([sys.executable, "-c", probe, *map(str, args)], capture_output=True, text=True)
-        assert proc.returncode == 0, (args[0], proc.stderr)
-        assert proc.stdout.split()[-1] == "False", args[0]
+    argv = json.dumps([[str(a) for a in args] for args in commands])
+    proc = subprocess.run([sys.executable, "-c", probe, argv], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    seen = [line.split()[1:] for line in proc.stdout.splitlines() if line.startswith("TORCH ")]
+    assert seen == [[args[0], "False"] for args in commands]
     assert read_amc(tmp_path / "g.amc", read_asf(asf), fps=30).n_frames > 0
