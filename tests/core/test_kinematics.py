@@ -76,6 +76,17 @@ def test_euler_orders():
     np.testing.assert_allclose(R, Rz @ Ry @ Rx, atol=1e-12)  # extrinsic XYZ
 
 
+@pytest.mark.parametrize("order", ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"])
+def test_euler_matrix_is_scipys_extrinsic_rotation(order):
+    """The reference the kinematics was first written on: scipy's extrinsic Euler angles, for every order."""
+    from scipy.spatial.transform import Rotation
+
+    angles = np.random.default_rng(0).uniform(-180.0, 180.0, size=(200, 3))
+    expected = Rotation.from_euler(order.lower(), angles, degrees=True).as_matrix()
+    np.testing.assert_allclose(euler_matrix(angles, order), expected, rtol=0, atol=1e-14)
+    assert euler_matrix(angles.reshape(10, 20, 3), order).shape == (10, 20, 3, 3)
+
+
 @pytest.mark.parametrize("angle", [0.0, 45.0])
 def test_radians_skeleton(angle):
     sk = chain()

@@ -59,6 +59,17 @@ def test_euler_matrix_and_quaternion_against_scipy(order):
     np.testing.assert_allclose(alone, a, atol=1e-9)
 
 
+@pytest.mark.parametrize("order", ORDERS)
+def test_principal_euler_is_scipys_as_euler(order):
+    """Any rotation (not only ones made from principal angles), every order, intrinsic and, reversed, extrinsic."""
+    from mocapdmp.core.rotations import principal_euler
+
+    R = Rotation.random(500, random_state=2)
+    np.testing.assert_allclose(principal_euler(R.as_matrix(), order), R.as_euler(order, degrees=True), atol=1e-9)
+    extrinsic = principal_euler(R.as_matrix(), order[::-1])[:, ::-1]
+    np.testing.assert_allclose(extrinsic, R.as_euler(order.lower(), degrees=True), atol=1e-9)
+
+
 @pytest.mark.parametrize("order", ["X", "Y", "Z", "XY", "ZX", "YZ", "ZY"])
 def test_one_and_two_axis_orders(order):
     a = np.random.default_rng(2).uniform(-170, 170, (50, len(order)))

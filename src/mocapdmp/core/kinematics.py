@@ -70,12 +70,9 @@ def euler_matrix(angles_deg: np.ndarray, order: str) -> np.ndarray:
 
     ``angles_deg[..., i]`` is the angle about axis ``order[i]``.
     """
+    # extrinsic x, y, z is intrinsic z, y, x: the same matrix R = Rz Ry Rx, angles in reverse
     angles = np.asarray(angles_deg, dtype=np.float64)
-    shape = angles.shape[:-1]
-    from scipy.spatial.transform import Rotation  # scipy.spatial loads slowly: only when poses are computed
-
-    r = Rotation.from_euler(order.lower(), angles.reshape(-1, 3), degrees=True)
-    return r.as_matrix().reshape(shape + (3, 3))
+    return _intrinsic_matrix(angles[..., ::-1], order.upper()[::-1])
 
 
 def _dof_angles(motion: Motion, bone: str, dofs: tuple[str, ...], order: str, scale: float) -> np.ndarray:

@@ -111,6 +111,16 @@ def _principal(R: np.ndarray, order: str) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([a, b, c], axis=-1), lock
 
 
+def principal_euler(R: np.ndarray, order: str) -> np.ndarray:
+    """Intrinsic Euler angles (..., len(order)) in degrees of rotations (..., 3, 3), on the principal branch.
+
+    Every angle in [-180, 180], the middle one of three in [-90, 90]; at
+    gimbal lock the third angle is 0 (see :func:`matrix_to_euler` for
+    angles continuous over time).
+    """
+    return np.degrees(_principal(np.asarray(R, dtype=np.float64), check_order(order))[0])
+
+
 def _near(x: float, ref: float) -> float:
     """``x`` plus the multiple of 360 that brings it closest to ``ref``."""
     return x + 360.0 * round((ref - x) / 360.0)

@@ -36,6 +36,7 @@ from ..core.ik import two_bone_ik
 from ..core.kinematics import Pose, euler_matrix, forward_kinematics
 from ..core.motion import Motion
 from ..core.naming import resolve_groups
+from ..core.rotations import principal_euler
 from ..core.skeleton import Skeleton, travel_channels
 
 LIFT_WINDOW = 0.2
@@ -157,10 +158,10 @@ def lock_offsets(positions: np.ndarray, in_contact: np.ndarray, *, blend_frames:
 
 def _euler_near(M: np.ndarray, order: str, reference: np.ndarray, *, intrinsic: bool) -> np.ndarray:
     """Euler angles (T, 3) in degrees of rotations (T, 3, 3), on the branch and turn nearest ``reference``."""
-    from scipy.spatial.transform import Rotation
-
-    seq = order.upper() if intrinsic else order.lower()
-    a = Rotation.from_matrix(M).as_euler(seq, degrees=True)
+    if intrinsic:
+        a = principal_euler(M, order)
+    else:  # extrinsic x, y, z is intrinsic z, y, x: the angles in reverse
+        a = principal_euler(M, order.upper()[::-1])[:, ::-1]
     b = a + np.array([180.0, 0.0, 180.0])
     b[:, 1] = 180.0 - a[:, 1]
 
