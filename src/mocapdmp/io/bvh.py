@@ -51,6 +51,7 @@ import numpy as np
 from ..core.errors import ConfigError, DataError, ParseError
 from ..core.kinematics import local_rotations
 from ..core.motion import Motion
+from ..core.rotations import euler_to_matrix, principal_euler
 from ..core.skeleton import BVH_CHANNELS, END_SITE_SUFFIX, Joint, Root, Skeleton, Units
 from ._text import decode_text, encode_text, read_bytes
 from .atomic import atomic_write_bytes
@@ -694,10 +695,7 @@ def _format_bvh_from_asf(motion: Motion, *, scale: float) -> str:
             trans[:, i] = motion.column(f"root.T{axis}") * scale
     columns.append(trans + rest)  # position channels replace the OFFSET
     for name in channel_joints:
-        R = local[:, index[name]]
-        from scipy.spatial.transform import Rotation  # loaded only when a BVH is written from ASF
-
-        columns.append(Rotation.from_matrix(R).as_euler(BVH_ORDER, degrees=True))
+        columns.append(principal_euler(local[:, index[name]], BVH_ORDER))
     data = np.concatenate(columns, axis=1)
     return "\n".join(lines) + "\n" + _frames_text(data, motion.fps, "\n")
 
@@ -766,9 +764,7 @@ class RawBVH:
                     rot_cols.append(col)
                 col += 1
             if rot_axes:
-                from scipy.spatial.transform import Rotation
-
-                local = Rotation.from_euler(rot_axes, self.motion[:, rot_cols], degrees=True).as_matrix()
+                local = euler_to_matrix(self.motion[:, rot_cols], rot_axes)
             if p < 0:
                 pos[:, j] = trans
                 rot[:, j] = local
