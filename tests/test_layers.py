@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -34,18 +35,22 @@ FILE_COMMANDS = {
     "info, BVH": ["info", "{tmp}/b.h5"],
     "export-bvh, BVH": ["export-bvh", "{tmp}/b.h5", "--out", "{tmp}/b.bvh"],
 }
-HEAVY = ("torch", "matplotlib", "scipy.signal", "scipy.interpolate", "scipy.stats")
+HEAVY = ("torch", "matplotlib", "scipy.signal", "scipy.interpolate", "scipy.stats", "scipy.spatial")
 
+# the commands run one after another in one process (as the console script runs each), and after each it
+# lists the heavy modules loaded so far
 PROBE = """
-import atexit, sys
-def report():
+import json, sys
+from mocapdmp.cli import main
+for args in json.loads(sys.argv[1]):
+    sys.argv = ['mocapdmp', *args]
+    try:
+        main()
+    except SystemExit as e:
+        assert not e.code, (args, e.code)
     heavy = sorted({m.split('.')[0] if m.split('.')[0] in ('torch', 'matplotlib') else '.'.join(m.split('.')[:2])
                     for m in sys.modules if m.split('.')[0] in ('torch', 'matplotlib') or m.startswith('scipy.')})
-    sys.stderr.write('MODULES ' + ' '.join(heavy) + '\\n')
-atexit.register(report)
-sys.argv = ['mocapdmp', *sys.argv[1:]]
-from mocapdmp.cli import main
-main()
+    print('MODULES', ' '.join(heavy))
 """
 
 
@@ -54,12 +59,13 @@ def test_file_commands_import_no_torch_matplotlib_or_scipy_signal(tmp_path):
     from .helpers import DATA
 
     values = {"tiny_amc": DATA / "tiny.amc", "tiny_asf": DATA / "tiny.asf", "conventions": DATA / "conventions.bvh", "tmp": tmp_path}
-    for name, args in FILE_COMMANDS.items():
-        argv = [a.format(**values) for a in args]
-        proc = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=ROOT, capture_output=True, text=True)
-        assert proc.returncode == 0, (name, proc.stderr)
-        loaded = proc.stderr.rsplit("MODULES", 1)[1].split()
-        assert not [m for m in loaded if m.startswith(HEAVY)], (name, loaded)
+    argv = [[a.format(**values) for a in args] for args in FILE_COMMANDS.values()]
+    proc = subprocess.run([sys.executable, "-c", PROBE, json.dumps(argv)], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    loaded = [line.split()[1:] for line in proc.stdout.splitlines() if line.startswith("MODULES")]
+    assert len(loaded) == len(FILE_COMMANDS)
+    for name, modules in zip(FILE_COMMANDS, loaded):
+        assert not [m for m in modules if m.startswith(HEAVY)], (name, modules)
 
 
 def test_model_commands_still_find_their_services():
@@ -83,7 +89,11 @@ def test_a_command_line_imports_only_the_module_of_its_command(tmp_path):
     """``mocapdmp import-amc`` imports none of the model, training, demo or figure command modules."""
     from .helpers import DATA
 
-    probe = PROBE.replace("atexit.register(report)", "atexit.register(lambda: sys.stderr.write('CLI ' + ' '.join(sorted(m for m in sys.modules if m.startswith('mocapdmp.cli.'))) + chr(10)))")
+    probe = (
+        "import atexit, sys\n"
+        "atexit.register(lambda: sys.stderr.write('CLI ' + ' '.join(sorted(m for m in sys.modules if m.startswith('mocapdmp.cli.'))) + chr(10)))\n"
+        "sys.argv = ['mocapdmp', *sys.argv[1:]]\nfrom mocapdmp.cli import main\nmain()\n"
+    )  # a fresh process, as the console script starts: only this one command
     argv = ["import-amc", str(DATA / "tiny.amc"), "--asf", str(DATA / "tiny.asf"), "--fps", "30", "--out", str(tmp_path / "d.h5")]
     proc = subprocess.run([sys.executable, "-c", probe, *argv], cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
