@@ -28,7 +28,7 @@ from pathlib import Path
 
 from _report import CMU35, ROOT, machine, table, today, update_section
 
-COMMAND = [sys.executable, "-m", "pytest", "-q", "-n", "auto", "-p", "no:cacheprovider"]
+COMMAND = [sys.executable, "-m", "pytest", "-q", "-n", "auto"]
 
 
 def run_suite(root: Path) -> dict[str, object]:
