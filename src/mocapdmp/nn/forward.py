@@ -1,9 +1,10 @@
 """The trained autoencoder's forward pass in numpy, from its state dict.
 
-Running a trained model (``generate``, ``evaluate``, ``interpolate``,
-``plot``, ``reconstruct --method dae``) needs only the network's forward
-pass: a few small matrix products. Doing them in numpy spares those
-commands importing torch (about 1.5 s of every start on a laptop). The
+Running a trained model (``generate``, goal poses included, ``evaluate``,
+``interpolate``, ``plot``, ``reconstruct``) needs only the network's
+forward pass and, for the solvers, its decoder's gradient: a few small
+matrix products. Doing them in numpy spares those commands importing torch
+(about 1.5 s of every start on a laptop). The
 arithmetic is :class:`~.autoencoder.Autoencoder`'s, in the same float32:
 tests/nn/test_forward.py holds the two equal to float32 rounding for every
 option (activation, tied weights, mask input, input scale).
@@ -120,16 +121,25 @@ class FrozenAutoencoder:
             out.append((np.asarray(w, dtype=dtype), np.asarray(b, dtype=dtype)))
         return out
 
+    def _decode(
+        self, z: np.ndarray, dtype: type, slopes: list[np.ndarray] | None = None
+    ) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+        """The decoder's pass in ``dtype`` and its layers; each hidden layer's activation slope appended to ``slopes``."""
+        act, slope = _ACTIVATIONS[self.activation], _SLOPES[self.activation]
+        layers = self.decoder_layers(dtype)
+        h = np.asarray(z, dtype=dtype)
+        for k, (w, b) in enumerate(layers):
+            a = h @ w + b
+            if k == len(layers) - 1:
+                return a, layers
+            h = act(a)
+            if slopes is not None:
+                slopes.append(slope(a, h))
+        raise AssertionError("an autoencoder has at least one layer")
+
     def decode(self, z: np.ndarray) -> np.ndarray:
         """Normalised frames (..., C) of latent codes (..., latent), float32."""
-        h = np.asarray(z, dtype=np.float32)
-        act = _ACTIVATIONS[self.activation]
-        layers = self.decoder_layers()
-        for k, (w, b) in enumerate(layers):
-            h = h @ w + b
-            if k < len(layers) - 1:
-                h = act(h)
-        return h
+        return self._decode(z, np.float32)[0]
 
     def decode_vjp(self, z: np.ndarray) -> tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]:
         """:meth:`decode` in float64 at ``z`` (..., latent), and its vector-Jacobian product.
@@ -137,17 +147,8 @@ class FrozenAutoencoder:
         Returns ``(x, pullback)``: ``pullback(g)`` is the gradient with respect
         to ``z`` of ``sum(g * x)``, for ``g`` of the shape of ``x``.
         """
-        act, slope = _ACTIVATIONS[self.activation], _SLOPES[self.activation]
-        layers = self.decoder_layers(np.float64)
-        h = np.asarray(z, dtype=np.float64)
-        slopes = []
-        for k, (w, b) in enumerate(layers):
-            a = h @ w + b
-            if k < len(layers) - 1:
-                h = act(a)
-                slopes.append(slope(a, h))
-            else:
-                h = a
+        slopes: list[np.ndarray] = []
+        x, layers = self._decode(z, np.float64, slopes)
 
         def pullback(g: np.ndarray) -> np.ndarray:
             g = np.asarray(g, dtype=np.float64)
@@ -157,7 +158,7 @@ class FrozenAutoencoder:
                 g = g @ layers[k][0].T
             return g
 
-        return h, pullback
+        return x, pullback
 
 
 __all__ = ["ACTIVATION_NAMES", "FrozenAutoencoder"]
