@@ -21,8 +21,11 @@ anywhere in their cycle on one phase, :func:`phase_of_state` finds a pose's
 phase on a limit cycle, and :mod:`.distribution` holds the distribution over
 a movement's parameters, conditioning on observed frames and sampling.
 
+:class:`Stepper` (:mod:`.step`) runs a DMP one frame at a time, its goal
+and tempo free to change between steps.
+
 Everything numeric is a pure function (:mod:`.basis`, :mod:`.fit`,
-:mod:`.system`); :class:`DiscreteDMP` and :class:`RhythmicDMP` only hold
+:mod:`.system`, :mod:`.step`); :class:`DiscreteDMP` and :class:`RhythmicDMP` only hold
 parameters and call them. Arrays are ``(T, C)`` (frames, channels) or
 ``(D, T, C)`` for several demonstrations; learned attributes end in ``_``.
 """
@@ -42,6 +45,7 @@ from .discrete import DiscreteDMP
 from .fit import DEFAULT_REGULARIZATION, FITS, FitProblem, derivatives, fit_weights, ridge_solve, target_force
 from .rhythmic import RhythmicDMP, align_phases, estimate_period, phase_of_state
 from .state import dmp_from_state, dmp_state
+from .step import Stepper, step_transition
 from .system import RolloutOperator, drive, rollout_loop, rollout_matrix, rollout_operator, rollout_varying, transition
 
 __all__ = [
@@ -52,6 +56,7 @@ __all__ = [
     "FitProblem",
     "RhythmicDMP",
     "RolloutOperator",
+    "Stepper",
     "align_phases",
     "canonical_phase",
     "derivatives",
@@ -70,6 +75,7 @@ __all__ = [
     "rollout_matrix",
     "rollout_operator",
     "rollout_varying",
+    "step_transition",
     "target_force",
     "transition",
     "von_mises_basis",
