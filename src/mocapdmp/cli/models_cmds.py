@@ -423,7 +423,15 @@ def reconstruct_cmd(
     name: Annotated[Optional[str], typer.Option("--name", help="Name of the output motion.", metavar="NAME")] = None,
     asf: AsfOption = None,
     fps: FpsInOption = None,
-    contacts: ContactsOption = "on",
+    contacts: Annotated[
+        Optional[str],
+        typer.Option("--contacts", help="on (default): keep the feet on the floor (no frame below it, planted feet locked "
+                     "by leg IK); off: the model's output as it is (always, with --online).", metavar="on|off"),
+    ] = None,
+    online: Annotated[
+        bool, typer.Option("--online", help="Fill frame by frame, each output frame from the input frames up to it (the "
+                           "method's online form, at the input's frame rate; docs/guide.md, Online).")
+    ] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object (with the output's dynamics).")] = False,
     force: ForceOption = False,
 ) -> None:
@@ -434,7 +442,9 @@ def reconstruct_cmd(
     from ..services import load_model, load_motion
     from ..services.reconstruct import reconstruct_to_file
 
-    on = contacts_on(contacts)
+    on = contacts_on(contacts or "on") and not online
+    if online and contacts == "on":
+        raise typer.BadParameter("--contacts on solves the whole trial at once: it cannot run --online", param_hint="'--contacts'")
     if frames is not None:  # the older spelling of --span (a range of frames, where --frames is a count elsewhere)
         if span is not None and span != frames:
             raise typer.BadParameter(f"--frames {frames} (the older name of --span) contradicts --span {span}")
@@ -444,7 +454,8 @@ def reconstruct_cmd(
     motion = load_motion(input_path, asf=asf, fps=fps, label=label, notes=read)
     result = reconstruct_to_file(
         model, motion, out_path, force=force, name=name, missing=split_names(missing), frames=span, method=method,
-        options=split_pairs(option or [], option="--option"), contacts=on, dynamics=json_out,
+        options=split_pairs(option or [], option="--option"), contacts=on, dynamics=json_out, online=online,
+        **({"measure": json_out} if online else {}),  # what only --json shows: measured once, here, if asked for
     )  # fmt: skip
     if json_out:
         print_json(result.to_json())

@@ -57,10 +57,11 @@ def step_transition(alpha: float, beta: float, tau: float, dt: float) -> Transit
     (``cos`` and ``sin`` when ``mu^2 < 0``; a series when ``mu dt`` is near 0,
     as it is for the default critical damping ``beta = alpha / 4``).
     """
-    check_gains(alpha, beta, tau, dt)
+    for name, value in (("alpha", alpha), ("beta", beta), ("tau", tau), ("dt", dt)):
+        if not (value > 0 and math.isfinite(value)):
+            check_gains(alpha, beta, tau, dt)  # the one message for a bad gain
     k = alpha * beta / (tau * tau)
     c = alpha / tau
-    a = -0.5 * c
     mu2 = 0.25 * c * c - k
     x = mu2 * dt * dt
     if abs(x) < 1e-4:  # the series of cosh and sinh / mu, to well below rounding error
@@ -72,13 +73,18 @@ def step_transition(alpha: float, beta: float, tau: float, dt: float) -> Transit
     else:
         w = math.sqrt(-mu2)
         C, S = math.cos(w * dt), math.sin(w * dt) / w
-    e = math.exp(a * dt)
-    A = np.array([[e * (C + S * 0.5 * c), e * S], [-e * S * k, e * (C - S * 0.5 * c)]])
-    Minv = np.array([[-c / k, -1.0 / k], [1.0, 0.0]])
-    n = np.array([0.0, 1.0 / (tau * tau)])
-    g0 = Minv @ ((A - np.eye(2)) @ n)
-    g1 = g0 - Minv @ (A @ n) + (Minv @ g0) / dt
-    return Transition(A=A, b0=g0 - g1, b1=g1)
+    e = math.exp(-0.5 * c * dt)
+    a00, a01, a10, a11 = e * (C + 0.5 * c * S), e * S, -e * S * k, e * (C - 0.5 * c * S)
+    n1 = 1.0 / (tau * tau)
+    # M^-1 = [[-c / k, -1 / k], [1, 0]]; (A - I) n = (a01 n1, (a11 - 1) n1); A n = (a01 n1, a11 n1)
+    u0, u1 = a01 * n1, (a11 - 1.0) * n1
+    g00, g01 = (-c * u0 - u1) / k, u0
+    w0, w1 = a01 * n1, a11 * n1
+    h0, h1 = (-c * w0 - w1) / k, w0
+    q0, q1 = (-c * g00 - g01) / k, g00
+    g10, g11 = g00 - h0 + q0 / dt, g01 - h1 + q1 / dt
+    A = np.array([[a00, a01], [a10, a11]])
+    return Transition(A=A, b0=np.array([g00 - g10, g01 - g11]), b1=np.array([g10, g11]))
 
 
 def step_state(
@@ -140,11 +146,15 @@ class Stepper:
         dt: float | None = None,
         phase: float | None = None,
         weights: np.ndarray | None = None,
+        origin: np.ndarray | None = None,
     ) -> Stepper:
         """A stepper at frame 0, with the defaults of the DMP's ``rollout`` (its start, goal, ``dt``; ``tau`` 1).
 
         ``phase``: a rhythmic DMP's start phase (default 0), a discrete DMP's
-        canonical phase (default 1, the start of the movement).
+        canonical phase (default 1, the start of the movement). ``origin``:
+        the start position a discrete DMP's scaled forcing term refers to,
+        ``s (g - origin)`` (default ``y0``; give the movement's own start when
+        stepping on from the middle of it).
         """
         if not dmp.fitted:
             raise ConfigError("the DMP is not fitted yet: call fit_demos first")
@@ -155,7 +165,8 @@ class Stepper:
         g = np.array((dmp.anchor_ if rhythmic else dmp.goal_) if goal is None else goal, dtype=np.float64)  # type: ignore[union-attr]
         s = (0.0 if rhythmic else 1.0) if phase is None else float(phase)
         out = cls(dmp=dmp, dt=float(dmp.dt_ if dt is None else dt), y=start, yd=vel, phase=s, goal=g, tau=tau,
-                  weights=None if weights is None else np.asarray(weights, dtype=np.float64), start_position=start.copy())  # fmt: skip
+                  weights=None if weights is None else np.asarray(weights, dtype=np.float64),
+                  start_position=start.copy() if origin is None else np.array(origin, dtype=np.float64))  # fmt: skip
         if out.dt <= 0 or not np.isfinite(out.dt):
             raise ConfigError(f"dt must be a positive number, got {out.dt!r}")
         out._v = out._input(out.phase, out.goal)

@@ -160,5 +160,34 @@ class FrozenAutoencoder:
 
         return x, pullback
 
+    def decoder_jacobian(self) -> Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]]:
+        """``jac(z, tangent=True) -> (x, J)``: the decoder at one latent ``z`` (latent,) in float64 and its Jacobian.
+
+        ``J`` (C, latent) is carried forward through the layers (``latent``
+        columns; ``tangent=False`` skips it and returns ``(x, None)``). The
+        layers are converted to float64 once, here: for callers that decode
+        one frame at a time (the online tracker).
+        """
+        layers = self.decoder_layers(np.float64)
+        act, slope = _ACTIVATIONS[self.activation], _SLOPES[self.activation]
+        eye = np.eye(self.latent)
+        last = len(layers) - 1
+
+        def jac(z: np.ndarray, tangent: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+            h = np.asarray(z, dtype=np.float64)
+            T = eye if tangent else None
+            for k, (w, b) in enumerate(layers):
+                a = h @ w + b
+                if T is not None:
+                    T = T @ w
+                if k == last:
+                    return a, None if T is None else T.T
+                h = act(a)
+                if T is not None:
+                    T = T * slope(a, h)
+            raise AssertionError("an autoencoder has at least one layer")
+
+        return jac
+
 
 __all__ = ["ACTIVATION_NAMES", "FrozenAutoencoder"]

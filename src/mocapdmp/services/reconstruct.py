@@ -312,17 +312,25 @@ def reconstruct_to_file(
     name: str | None = None,
     contacts: bool = True,
     dynamics: bool = False,
+    online: bool = False,
     **kwargs: Any,
 ) -> ReconstructResult:
     """:func:`reconstruct` (with ``contacts`` on by default) and write the complete motion (AMC, BVH or dataset file).
 
+    ``online``: :func:`mocapdmp.services.online.reconstruct_online` instead,
+    each frame filled from the frames up to it (``contacts`` does not apply).
     Nothing is written on error.
     """
     from .outputs import check_motion_output, check_output_format, write_motion_output
 
     path = check_motion_output(out)
     check_output_format(path, motion)
-    result = reconstruct(model, motion, contacts=contacts, **kwargs)
+    if online:
+        from .online import reconstruct_online
+
+        result = reconstruct_online(model, motion, **kwargs)
+    else:
+        result = reconstruct(model, motion, contacts=contacts, **kwargs)
     m = result.motion.replace(name=name or f"{motion.name}-reconstructed")
     if dynamics:  # the inverse dynamics of the motion to be written (services.dynamics); an error writes nothing
         from .dynamics import dynamics_report
