@@ -251,6 +251,7 @@ COMMANDS = {
     "export-bvh": "models_cmds",
     "export-mjcf": "dynamics_cmds",
     "reconstruct": "models_cmds",
+    "stream": "stream_cmd",
     "demo": "demo_cmds",
     "fetch-cmu": "demo_cmds",
     "plot": "show_cmds",

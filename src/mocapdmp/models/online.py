@@ -96,6 +96,16 @@ def _solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return X if info == 0 else np.linalg.solve(A, B)  # numpy's error for a singular A
 
 
+def _propagate(P: np.ndarray, A: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """``F P F^T`` for ``F = kron(A, I_K)`` (A (2, 2), P (2K, 2K)): as products for a small K, blockwise for a large one."""
+    K = eye.shape[0]
+    if K <= 8:
+        F = (A[:, None, :, None] * eye[None, :, None, :]).reshape(2 * K, 2 * K)
+        return F @ P @ F.T
+    P4 = np.einsum("ac,ckdl->akdl", A, P.reshape(2, K, 2, K))
+    return np.einsum("bd,akdl->akbl", A, P4).reshape(2 * K, 2 * K)
+
+
 class OnlineMethod(ABC):
     """A reconstruction method's online form: one frame at a time, from the past alone.
 
@@ -604,9 +614,7 @@ class LatentOnline(OnlineMethod):
         v1 = self._input(tracker.c)
         self.z, self.zd = step_state(self.z, self.zd, self.v, v1, tr)
         self.v = v1
-        K = self.K
-        F = (tr.A[:, None, :, None] * self.eye_K[None, :, None, :]).reshape(2 * K, 2 * K)  # kron(A, I_K)
-        self.P = F @ self.P @ F.T + self.Q
+        self.P = _propagate(self.P, tr.A, self.eye_K) + self.Q
 
     def _correct(self, x: np.ndarray, observed: np.ndarray, residual: np.ndarray | float) -> None:
         """Gauss-Newton on the latent ``z`` alone (the frame sees only it), then ``zd`` by its covariance with ``z``.
@@ -699,7 +707,7 @@ class LatentOnline(OnlineMethod):
                                     phase=self._dmp_phase(est.cycles), origin=self.start_z)  # fmt: skip
             zs = stepper.run(n)
             cycles = est.cycles + est.rate * self.dt * np.arange(1, n + 1)
-        out = np.asarray(self.model.decode(zs), dtype=np.float64)
+        out = np.array([self.jac(z, False)[0] for z in zs])  # the decoder as the filter evaluates it (float64)
         if self.residual is not None:
             out = out + self.residual.features(cycles) @ self.residual.solve().T
         return out

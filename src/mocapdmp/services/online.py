@@ -36,6 +36,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,6 +52,21 @@ from ..models.reconstruction import DEFAULT_METHOD
 from .reconstruct import ReconstructResult, _check_channels, _declare, _score
 
 ON_BAD = ("skip", "stop")
+
+
+_CONTROLLER: Any = None
+
+
+@contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Run the block with one BLAS thread: a frame's matrices are small, and threads only wait on each other."""
+    global _CONTROLLER
+    if _CONTROLLER is None:  # finding the BLAS libraries takes a while: once per process
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    with _CONTROLLER.limit(limits=1, user_api="blas"):
+        yield
 """What :func:`stream_frames` does with a malformed line."""
 
 
@@ -88,7 +104,8 @@ def reconstruct_online(
         out = motion.values.copy()
     else:
         tracker = SkeletonTracker(model, motion.channels, label=label, method=name, options=options, fps=motion.fps)
-        out = tracker.run(np.where(observed, motion.values, np.nan), observed)
+        with one_blas_thread():
+            out = tracker.run(np.where(observed, motion.values, np.nan), observed)
         notes.extend(tracker.tracker.notes)
         unknown = [motion.channels[i] for i in np.flatnonzero(~np.isfinite(out).all(axis=0))]
         if unknown:
@@ -241,8 +258,16 @@ def stream_frames(
         for c in resolve_channels(list(missing), model.skeleton):
             if c in reader.index:
                 keep[reader.index[c]] = False
+    with one_blas_thread():
+        yield from _stream(tracker, reader, keep, lines, on_bad)
+
+
+def _stream(
+    tracker: SkeletonTracker, reader: FrameReader, keep: np.ndarray, lines: Iterable[str], on_bad: str
+) -> Iterator[Output | Skipped]:
+    channels = tracker.columns
     frame = 0
-    form = "text"
+    form = "text"  # a skipped line's frame is written as the line before it was
     for number, line in enumerate(lines, start=1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
