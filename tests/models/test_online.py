@@ -101,6 +101,17 @@ def test_latent_online_fills_the_missing_leg_better_than_the_training_mean(model
     assert latent.method == "latent" and latent.notes[0].startswith("online: each frame filled from the frames up to it")
 
 
+def test_one_dmp_per_channel_filters_each_channel_alone_as_the_full_filter_would(models, unseen):
+    model = models["dmp"]  # the identity codec: the covariance stays per channel
+    view = model_view(model, unseen, leg_missing(unseen))
+    out = []
+    for per_channel in (True, False):
+        t = Tracker(model, label="walk", options={"anchor": "5"})
+        t.method.diagonal = per_channel  # type: ignore[attr-defined]
+        out.append(np.array([t.step(v, m) for v, m in zip(view.values, view.observed)]))
+    np.testing.assert_allclose(out[0], out[1], rtol=0, atol=1e-9)
+
+
 def test_run_equals_frame_by_frame_steps(models, unseen):
     model = models["aedmp"]
     observed = leg_missing(unseen)

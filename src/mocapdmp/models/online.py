@@ -523,6 +523,8 @@ class LatentOnline(OnlineMethod):
         self.residual = PeriodicResidual(len(model.channels), H, options.residual_ridge, math.exp(-dt / options.memory)) if H else None
         self.grid_features = None if self.residual is None else self.residual.features(self.tracker.grid)
         self.jac = decoder_jacobian(model)
+        # one DMP per channel (the identity codec): every channel its own 2-state filter, the covariance kept per channel
+        self.diagonal = isinstance(model.codec, IdentityCodec)
         self.ppca = None if model.reads_missing or model.training_frames is None else PPCA(model.require_training_frames())
         self.abg = dmp.alpha * dmp.beta_ * self.goal
         self.solve_every = max(1, int(round(1.0 / (dt * RESIDUAL_SOLVES_PER_SECOND))))
@@ -604,6 +606,8 @@ class LatentOnline(OnlineMethod):
             self.zd = np.array(self.template_zd[j], dtype=np.float64)
         self.start_z = self.z.copy()
         self.P = np.diag(np.r_[np.full(K, 0.1 * self.zvar), np.full(K, 0.1 * self.zvar * self.omega**2)])
+        if self.diagonal:  # (zz, zd, dd) per channel
+            self.cov = np.stack([np.full(K, 0.1 * self.zvar), np.zeros(K), np.full(K, 0.1 * self.zvar * self.omega**2)])
         self.v = self._input(self.tracker.c)
         self.started = True
 
@@ -614,7 +618,15 @@ class LatentOnline(OnlineMethod):
         v1 = self._input(tracker.c)
         self.z, self.zd = step_state(self.z, self.zd, self.v, v1, tr)
         self.v = v1
-        self.P = _propagate(self.P, tr.A, self.eye_K) + self.Q
+        if self.diagonal:
+            (a, b), (c, d) = tr.A
+            zz, zd, dd = self.cov
+            K = self.K
+            self.cov = np.stack([a * a * zz + 2 * a * b * zd + b * b * dd + self.Q[0, 0],
+                                 a * c * zz + (a * d + b * c) * zd + b * d * dd + self.Q[0, K],
+                                 c * c * zz + 2 * c * d * zd + d * d * dd + self.Q[K, K]])  # fmt: skip
+        else:
+            self.P = _propagate(self.P, tr.A, self.eye_K) + self.Q
 
     def _correct(self, x: np.ndarray, observed: np.ndarray, residual: np.ndarray | float) -> None:
         """Gauss-Newton on the latent ``z`` alone (the frame sees only it), then ``zd`` by its covariance with ``z``.
@@ -628,15 +640,18 @@ class LatentOnline(OnlineMethod):
         ``z`` is the decoder linearised where it was last evaluated (an EKF's output).
         """
         K = self.K
-        zp, P = self.z, self.P
-        Pz_inv = _solve(P[:K, :K], self.eye_K)
-        weight = observed / self.s2  # 1 / s2 on the observed channels, 0 on the missing ones
         anchor = self.options.anchor
         if anchor is None:
             anchor = 0.0 if np.all(observed | self.ever) else 30.0
         z_enc = self._encode(x, observed) if anchor > 0 else None
         # the offline method's balance: anchor / (K var(z)) per latent against 1 / (n_observed var) per channel
         a_info = anchor * float(observed.sum()) / (MEASUREMENT_VARIANCE * K * self.zvar) if z_enc is not None else 0.0
+        if self.diagonal:
+            self._correct_channels(x - residual, observed, z_enc, a_info)
+            return
+        zp, P = self.z, self.P
+        Pz_inv = _solve(P[:K, :K], self.eye_K)
+        weight = observed / self.s2  # 1 / s2 on the observed channels, 0 on the missing ones
         target = np.where(observed, x - residual, 0.0)
         z = zp
         for i in range(self.options.iterations):
@@ -659,6 +674,28 @@ class LatentOnline(OnlineMethod):
         self.P = P - L @ (P[:K, :K] - S) @ L.T
         self.decoded = h + J @ (z - zl)
         self.z = z
+
+    def _correct_channels(self, y: np.ndarray, observed: np.ndarray, z_enc: np.ndarray | None, a_info: float) -> None:
+        """:meth:`_correct` when the decoder is the identity: each channel's scalar Kalman update (exact, as the Gauss-Newton step is).
+
+        The frame measures ``z_c = y_c`` with variance ``s2`` where observed; the
+        anchor measures ``z = z_enc`` with variance ``1 / a_info`` after it.
+        """
+        zz, zd, dd = self.cov
+        z, vel = self.z.copy(), self.zd.copy()
+        for target, variance, where in ((y, self.s2, observed), (z_enc, 1.0 / a_info if a_info > 0 else 0.0, None)):
+            if target is None:
+                continue
+            S = zz + variance
+            kz, kd = zz / S, zd / S
+            if where is not None:
+                kz, kd = np.where(where, kz, 0.0), np.where(where, kd, 0.0)
+            e = np.where(np.isfinite(target), target - z, 0.0)
+            z, vel = z + kz * e, vel + kd * e
+            zz, zd, dd = zz - kz * zz, zd - kz * zd, dd - kd * zd
+        self.cov = np.stack([zz, zd, dd])
+        self.z, self.zd = z, vel
+        self.decoded = z.copy()
 
     # --- the step --------------------------------------------------------------------------------
     def step(self, x: np.ndarray, observed: np.ndarray) -> np.ndarray:
