@@ -236,8 +236,9 @@ def test_phase_tracker_of_a_discrete_movement_is_progress():
     M = 60
     u = np.linspace(0, 1, M)
     template = np.stack([u * 40, np.sin(3 * u) * 20], axis=1)
-    tracker = PhaseTracker(template, np.ones(2), 0.5, 1 / 30, periodic=False, options=PhaseOptions(window=0.3))
-    true = np.linspace(0.0, 1.0, 40)  # the movement at 0.75 of its own rate (40 frames for 2 s at 30 fps)
+    clean = PhaseOptions(window=0.3, measurement_noise=1e-3, rate_noise=1e-2)  # noise-free frames: trust them
+    tracker = PhaseTracker(template, np.ones(2), 0.5, 1 / 30, periodic=False, options=clean)
+    true = np.linspace(0.0, 1.0, 40)  # the movement at 1.54 times its own rate (1.3 s, where it takes 2 s)
     for p in true:
         est = tracker.update(np.array([p * 40, np.sin(3 * p) * 20]))
     assert est.cycles == pytest.approx(1.0, abs=0.03) and not est.periodic

@@ -324,21 +324,24 @@ class LatentOnlineOptions:
         Relative ridge on the residual's coefficients.
     memory : float
         Seconds over which the residual forgets (exponentially).
-    anchor : float or None
-        Pull towards the encoder's reading of the frame; default 30 in a frame
-        where some missing channel has not been observed yet, else 0.
+    anchor : float
+        Pull towards the encoder's reading of the frame (0: none). Unlike the
+        offline method's (30 where a channel is missing in every frame), 0 was
+        best online on the validation walks with the right leg missing in
+        every frame (benchmarks/online.py).
     iterations : int
         Gauss-Newton iterations of each frame's fit (an iterated EKF).
     phase_noise, rate_noise, phase_measurement, window : float
         The phase tracker's settings (:class:`~.online_phase.PhaseOptions`).
     """
 
-    # chosen on the validation walks 35_31, 35_32 (benchmarks/online.py, docs/benchmarks.md)
+    # chosen on the validation walks 35_31, 35_32 and two trials at another rate and pace, never on a reported walk
+    # (benchmarks/online.py --tune, docs/benchmarks.md); memory is not: the trials are shorter than it
     prior: float = bounded(10.0, above=0)
     harmonics: int = bounded(4, min=0)
-    residual_ridge: float = bounded(0.3, min=0)
+    residual_ridge: float = bounded(1.0, min=0)
     memory: float = bounded(20.0, above=0)
-    anchor: float | None = bounded(None, min=0)
+    anchor: float = bounded(0.0, min=0)
     iterations: int = bounded(1, min=1)
     phase_noise: float = bounded(PhaseOptions.phase_noise, above=0)
     rate_noise: float = bounded(PhaseOptions.rate_noise, above=0)
@@ -474,7 +477,7 @@ class LatentOnline(OnlineMethod):
     3. correct: Gauss-Newton on ``|y - decode(z)|^2 / s2`` over the observed
        channels (``y`` the frame less its residual, ``s2`` :data:`MEASUREMENT_VARIANCE`
        of the mean channel variance) plus ``(x - x_pred)^T P^-1 (x - x_pred)``
-       (plus the anchor to the encoder's latent, when it applies); ``P`` the
+       (plus the anchor to the encoder's latent, if one is set); ``P`` the
        inverse of its Gauss-Newton Hessian;
     4. output: ``decode(z)`` plus the residual at the phase;
     5. learn: each observed channel's ``x - decode(z)`` joins its residual's statistics.
@@ -539,7 +542,6 @@ class LatentOnline(OnlineMethod):
         self.started = False
         self.z, self.zd, self.v, self.start_z = np.zeros(K), np.zeros(K), np.zeros(K), np.zeros(K)
         self.P = np.eye(2 * K)
-        self.ever = np.zeros(len(self.model.channels), dtype=bool)  # channels observed so far
         self.count = 0
 
     @property
@@ -641,8 +643,6 @@ class LatentOnline(OnlineMethod):
         """
         K = self.K
         anchor = self.options.anchor
-        if anchor is None:
-            anchor = 0.0 if np.all(observed | self.ever) else 30.0
         z_enc = self._encode(x, observed) if anchor > 0 else None
         # the offline method's balance: anchor / (K var(z)) per latent against 1 / (n_observed var) per channel
         a_info = anchor * float(observed.sum()) / (MEASUREMENT_VARIANCE * K * self.zvar) if z_enc is not None else 0.0
@@ -711,8 +711,6 @@ class LatentOnline(OnlineMethod):
             self._predict()
         residual, f = self._residual_at(self.tracker.c)
         self._correct(x, observed, residual)
-        if not self.ever.all():
-            self.ever |= observed
         decoded = self.decoded
         if self.residual is not None and f is not None:
             self.residual.learn(f, observed, x - decoded)

@@ -91,9 +91,11 @@ class PhaseOptions:
         The rate is kept within these multiples of the movement's own.
     """
 
-    phase_noise: float = bounded(2.5e-4, above=0)
-    rate_noise: float = bounded(1.3e-3, above=0)
-    measurement_noise: float = bounded(5e-3, above=0)
+    # chosen with the latent method's online form on the validation walks 35_31, 35_32 (benchmarks/online.py)
+    # chosen with the latent method's online form on the validation walks (benchmarks/online.py --tune)
+    phase_noise: float = bounded(2.5e-3, above=0)
+    rate_noise: float = bounded(1.3e-4, above=0)
+    measurement_noise: float = bounded(0.06, above=0)
     window: float = bounded(0.2, above=0, max=0.5)
     rate_min: float = bounded(0.6, above=0)
     rate_max: float = bounded(1.6, above=0)
