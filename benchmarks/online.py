@@ -258,36 +258,42 @@ def big_file(skeleton, folder: Path) -> Path:  # type: ignore[no-untyped-def]
     return path
 
 
-def latencies(model, motion, fps: float) -> dict[str, np.ndarray]:  # type: ignore[no-untyped-def]
-    """Per-frame seconds of Tracker.step (model channels) and of the stream's work per line, right leg missing."""
+def latencies(model, motion, fps: float, repeats: int = 1) -> dict[str, tuple[np.ndarray, np.ndarray]]:  # type: ignore[no-untyped-def]
+    """Per-frame (wall, CPU) seconds of Tracker.step (model channels) and of the stream's work per line, right leg missing.
+
+    Each of ``repeats`` passes runs a fresh tracker over the whole motion.
+    CPU time is the process's own (``time.process_time``): what the frame
+    cost with a core to itself; wall time adds any wait for a core.
+    """
     leg = resolve_channels(PARTS["leg"], motion.skeleton)
-    # Tracker.step on the model's channels
     values = model.values_of(motion)
     mask = np.ones(values.shape, dtype=bool)
     mask[:, [model.channels.index(c) for c in leg if c in model.channels]] = False
     frames = np.where(mask, values, np.nan)
-    tracker = Tracker(model, label="walk", fps=fps)
-    step_times = np.empty(frames.shape[0])
-    with one_blas_thread():
-        for t, f in enumerate(frames):
-            s = time.perf_counter()
-            tracker.step(f)
-            step_times[t] = time.perf_counter() - s
-    # the stream: a text line in, a text line out
     channels = stream_channels(model)
     src = motion.select(channels).values.copy()
     src[:, [channels.index(c) for c in leg if c in channels]] = np.nan
     lines = [" ".join("nan" if not np.isfinite(v) else f"{v:.4f}" for v in row) for row in src]
-    skel = SkeletonTracker(model, channels, label="walk", fps=fps)
     reader = FrameReader(channels, model.skeleton.channels)
-    line_times = np.empty(len(lines))
+    wall = {"step": [], "stream line": []}
+    cpu = {"step": [], "stream line": []}
+    clock, process = time.perf_counter, time.process_time
     with one_blas_thread():
-        for t, line in enumerate(lines):
-            s = time.perf_counter()
-            values_, form = reader.parse(line, t + 1)
-            reader.format(skel.step(values_), form)
-            line_times[t] = time.perf_counter() - s
-    return {"step": step_times, "stream line": line_times}
+        for _ in range(repeats):
+            tracker = Tracker(model, label="walk", fps=fps)  # Tracker.step on the model's channels
+            for f in frames:
+                w, c = clock(), process()
+                tracker.step(f)
+                cpu["step"].append(process() - c)
+                wall["step"].append(clock() - w)
+            skel = SkeletonTracker(model, channels, label="walk", fps=fps)  # the stream: a text line in, a line out
+            for t, line in enumerate(lines):
+                w, c = clock(), process()
+                values_, form = reader.parse(line, t + 1)
+                reader.format(skel.step(values_), form)
+                cpu["stream line"].append(process() - c)
+                wall["stream line"].append(clock() - w)
+    return {k: (np.array(wall[k]), np.array(cpu[k])) for k in wall}
 
 
 def command_run(model_path: Path, amc: Path) -> dict[str, float]:
@@ -317,16 +323,18 @@ def timing(skeleton, model, model_note: str) -> str:  # type: ignore[no-untyped-
         amc = big_file(skeleton, folder)
         big = read_amc(amc, skeleton, fps=120, label="walk")
         rows, verdicts = [], []
-        for fps, motion in ((30.0, big.replace(values=big.values[::4], fps=30.0)), (120.0, big)):
+        for fps, motion, repeats in ((30.0, big.replace(values=big.values[::4], fps=30.0), 4), (120.0, big, 1)):
             load = os.getloadavg()[0]
-            times = latencies(model, motion, fps)
-            for what, t in times.items():
-                ms = t * 1e3
+            times = latencies(model, motion, fps, repeats)
+            for what, (wall, cpu) in times.items():
+                ms, cms = wall * 1e3, cpu * 1e3
                 p99 = float(np.percentile(ms, 99))
-                rows.append([f"{fps:g}", what, str(t.size), f"{np.median(ms):.2f}", f"{p99:.2f}", f"{ms.max():.1f}",
+                rows.append([f"{fps:g}", what, str(ms.size), f"{np.median(ms):.2f}", f"{p99:.2f}", f"{ms.max():.1f}",
+                             f"{np.median(cms):.2f}", f"{np.percentile(cms, 99):.2f}",
                              f"{load:.1f} / {os.getloadavg()[0]:.1f}"])  # fmt: skip
                 if what == "step":
-                    verdicts.append(f"{fps:g} fps: 99th percentile {p99:.2f} ms ({'within' if p99 <= 5 else 'NOT within'} 5 ms)")
+                    verdicts.append(f"{fps:g} fps: 99th percentile {p99:.2f} ms ({'within' if p99 <= 5 else 'NOT within'} "
+                                    f"5 ms; {np.percentile(cms, 99):.2f} ms of CPU)")  # fmt: skip
             print(rows[-2:], flush=True)
         model_path = save_model(model, folder / "model.h5")
         runs = [command_run(model_path, amc) for _ in range(3)]
@@ -341,11 +349,13 @@ def timing(skeleton, model, model_note: str) -> str:  # type: ignore[no-untyped-
         f"`benchmarks/online.py`, {today()}, {machine()}; whole timing run {time.perf_counter() - t0:.0f} s. "
         f"{model_note} The machine is shared with other sessions: the load average (1 minute) before / after each "
         "measurement says how busy it was (2 cores: a load above 2 means this process waited for a core).",
-        "Per frame, right leg missing, 35_01 repeated 20 times (120 fps: 7,160 frames; 30 fps: every 4th frame), "
-        "the `latent` method's online form, one BLAS thread. `step`: `Tracker.step` on the model's channels; "
-        "`stream line`: what `mocapdmp stream` does per line, in process (parse a line of numbers, convert the frame, "
-        "step, format the filled line). Milliseconds:",
-        table(["fps", "what", "frames", "median", "99th percentile", "max", "load before / after"], rows),
+        "Per frame, right leg missing, 35_01 repeated 20 times (120 fps: 7,160 frames; 30 fps: every 4th frame, "
+        "four passes of a fresh tracker), the `latent` method's online form, one BLAS thread. `step`: `Tracker.step` "
+        "on the model's channels; `stream line`: what `mocapdmp stream` does per line, in process (parse a line of "
+        "numbers, convert the frame, step, format the filled line). Milliseconds of wall time and of the process's "
+        "CPU time (what the frame cost with a core to itself; the difference is time spent waiting for a core):",
+        table(["fps", "what", "frames", "median", "99th percentile", "max", "CPU median", "CPU 99th percentile",
+               "load before / after"], rows),  # fmt: skip
         "Latency (done when the 99th percentile step is at most 5 ms on 2 cores): " + "; ".join(verdicts) + ".",
         f"The whole command `mocapdmp reconstruct MODEL 35_01x20.amc --asf 35.asf --fps 120 --label walk --missing "
         f"right-leg --online --out OUT.amc --force` ({n:,} frames, {real:.1f} s of real time at 120 fps; start-up, "

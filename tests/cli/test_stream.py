@@ -48,7 +48,9 @@ class Stream:
     """``mocapdmp stream ARGS`` as a child process with pipes, and its output read line by line with a timeout."""
 
     def __init__(self, *args: object) -> None:
-        code = "import sys\nsys.argv = ['mocapdmp', 'stream', *sys.argv[1:]]\nfrom mocapdmp.cli import main\nmain()\n"
+        code = ("import atexit, sys\nsys.argv = ['mocapdmp', 'stream', *sys.argv[1:]]\n"
+                "atexit.register(lambda: sys.stderr.write(f'torch imported: {\"torch\" in sys.modules}\\n'))\n"
+                "from mocapdmp.cli import main\nmain()\n")  # fmt: skip
         self.proc = subprocess.Popen(
             [sys.executable, "-c", code, *map(str, args)], cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, text=True, bufsize=1, env={**os.environ, "COLUMNS": "200"},
@@ -128,7 +130,8 @@ def test_each_frame_comes_back_filled_before_the_next_is_sent(setup):  # type: i
     assert code == 0, err
     assert err.strip().splitlines() == [
         f"warning: line 15: expected {len(channels)} numbers (the model's channels; nan where missing), got 3 "
-        "(skipped: the frame counts as missing)"
+        "(skipped: the frame counts as missing)",
+        "torch imported: False",  # a trained model runs in numpy
     ]
     assert s.lines.empty()
 
@@ -151,7 +154,7 @@ def test_ctrl_c_ends_the_stream_with_one_line(setup):  # type: ignore[no-untyped
     assert s.proc.stderr is not None
     err = s.proc.stderr.read()
     assert s.proc.returncode == 130
-    assert err.strip().splitlines() == ["error: interrupted; no file was changed"]
+    assert err.strip().splitlines() == ["error: interrupted; no file was changed", "torch imported: False"]
 
 
 def test_the_channels_of_a_frame_and_usage_errors(setup):  # type: ignore[no-untyped-def]
