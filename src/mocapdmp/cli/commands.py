@@ -13,6 +13,7 @@ import typer
 
 from .. import __version__
 from . import _common
+from ..core.errors import ConfigError
 from ._common import command, error_line, interrupted_message, print_json, say, unexpected_message
 
 app = typer.Typer(
@@ -126,12 +127,23 @@ def info_cmd(
         bool, typer.Option("--config", help="Print a checkpoint's training configuration as TOML (a train --config file).")
     ] = False,
 ) -> None:
-    """Show the motions, frames, fps, labels and channels of a file, its skeleton and how the groups resolve on it."""
+    """Show the motions, frames, fps, labels and channels of a file, its skeleton and how the groups resolve on it.
+
+    For a sweep file (mocapdmp sweep): its cells, and the best setting of each metric.
+    """
     from rich.table import Table
 
+    from ..io.sweep import is_sweep_file
     from ..services import dataset_info
     from ._common import out
 
+    if is_sweep_file(file):
+        if config:
+            raise ConfigError(f"{file}: a sweep file holds no training configuration (--config is for checkpoints)")
+        from .sweep_view import show_sweep_file
+
+        show_sweep_file(file, json_out=json_out)
+        return
     if config:
         from ..services.models import training_config
 
@@ -221,6 +233,7 @@ COMMANDS = {
     "plot": "show_cmds",
     "render": "show_cmds",
     "train": "train_cmd",
+    "sweep": "sweep_cmd",
 }
 
 

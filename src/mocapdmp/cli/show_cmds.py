@@ -15,8 +15,8 @@ from .models_cmds import AsfOption, FpsInOption, split_names
 @app.command("plot")
 @command
 def plot_cmd(
-    kind: Annotated[str, typer.Argument(help="loss, rmse, joints, forcing, latent, interpolation or reconstruction.")],
-    model_path: Annotated[Path, typer.Argument(help="A checkpoint file.")],
+    kind: Annotated[str, typer.Argument(help="loss, rmse, joints, forcing, latent, interpolation or reconstruction; sweep.")],
+    model_path: Annotated[Path, typer.Argument(help="A checkpoint file (plot sweep: a sweep file).")],
     data: Annotated[Optional[list[str]], typer.Argument(help="Motions: DATA.h5, DATA.h5:MOTION, AMC or BVH files.")] = None,
     out_path: Annotated[Path, typer.Option("--out", help="FIG.png, FIG.pdf or FIG.svg.")] = Path("figure.png"),
     motion: Annotated[Optional[str], typer.Option("--motion", help="The motion to show (default: the first).")] = None,
@@ -31,7 +31,15 @@ def plot_cmd(
     fps: FpsInOption = None,
     force: ForceOption = False,
 ) -> None:
-    """Draw a figure of a model (and motions): loss, per-channel RMSE, joints, forcing term, latent space, interpolation, reconstruction."""
+    """Draw a figure of a model (and motions): loss, per-channel RMSE, joints, forcing term, latent space, interpolation, reconstruction.
+
+    plot sweep SWEEP.h5: each metric of a sweep against each swept setting, with the spread over folds.
+    """
+    if kind == "sweep":
+        from ..services.sweep import plot_sweep_to_file
+
+        out.print(f"wrote {plot_sweep_to_file(model_path, out_path, force=force)}")
+        return
     from ..services import load_model, load_motions
     from ..services.figures import PlotRequest, plot_to_file
 
