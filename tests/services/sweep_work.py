@@ -1,0 +1,45 @@
+"""Work functions for the sweep engines' tests (tests/services/test_sweep*.py): cheap, and quick to import.
+
+Worker processes import this module to find them, so it imports nothing
+but the standard library.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+
+def arithmetic(shared, cell):  # type: ignore[no-untyped-def]
+    """A cell's metrics from its coordinates alone: ``shared`` scales them."""
+    if cell.params.get("x") == "boom":
+        raise ValueError("this setting cannot be trained")
+    return {"m": shared * cell.params["x"] + cell.fold + 0.25 * cell.seed, "pid": os.getpid()}
+
+
+def killed_once(shared, cell):  # type: ignore[no-untyped-def]
+    """Fold 1 waits to be killed the first time (its pid written for the test); every other call works."""
+    folder = Path(shared)
+    if cell.fold == 1:
+        marker = folder / "fold1.pid"
+        first = not marker.exists()
+        marker.write_text(f"{os.getpid()}\n")
+        if first:
+            time.sleep(120)  # the test kills this process with SIGKILL long before
+    else:
+        time.sleep(0.05)
+    return {"m": float(cell.fold)}
+
+
+def kills_itself(shared, cell):  # type: ignore[no-untyped-def]
+    """Fold 1's worker dies every time: SIGKILL, as the kernel's OOM killer or `kill -9` would."""
+    if cell.fold == 1:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"m": float(cell.fold)}
+
+
+def slow(shared, cell):  # type: ignore[no-untyped-def]
+    time.sleep(shared)
+    return {"m": float(cell.fold)}
