@@ -43,3 +43,18 @@ def kills_itself(shared, cell):  # type: ignore[no-untyped-def]
 def slow(shared, cell):  # type: ignore[no-untyped-def]
     time.sleep(shared)
     return {"m": float(cell.fold)}
+
+
+TRIALS = ((2, "walk"), (3, "walk"), (4, "walk"), (17, "run"), (19, "run"), (20, "run"))
+"""Six CMU subject-35 trials at 30 fps: three walks, three runs (the sweep tests' dataset)."""
+
+
+def six_trials(cmu35: Path, out: Path, frames: int = 24) -> Path:
+    """A dataset file of the first ``frames`` frames of :data:`TRIALS` (imports mocapdmp only when called)."""
+    from mocapdmp.core.dataset import Dataset
+    from mocapdmp.io import read_amc, read_asf, write_dataset
+
+    skeleton = read_asf(cmu35 / "35.asf")
+    motions = [read_amc(cmu35 / "30fps" / f"35_{n:02d}.amc", skeleton, fps=30, label=label).frames(0, frames)
+               for n, label in TRIALS]  # fmt: skip
+    return write_dataset(out, Dataset(skeleton=skeleton, motions=tuple(motions)))
