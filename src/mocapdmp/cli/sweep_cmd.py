@@ -106,9 +106,20 @@ def sweep_cmd(
 
     Every cell goes to the sweep file as it finishes: Ctrl-C keeps them, a rerun reuses them, a failing cell records its error and the others go on. The best setting is chosen on the validation folds only.
     """
+    from ..core.errors import MocapDmpError
     from ..services.sweep import sweep
+    from ..services.sweep.engines import make_engine
     from ..services.sweep.report import summarise
+    from ..services.sweep.spec import parse_grid, parse_metrics, parse_seeds
     from .sweep_view import show_sweep
+
+    try:  # what the options say, checked before the data is read: a mistake there is a usage error
+        parse_grid(grid or ())
+        parse_metrics(metric or ())
+        parse_seeds(seeds)
+        make_engine(engine, workers=workers, address=address)
+    except MocapDmpError as exc:
+        raise typer.BadParameter(exc.message) from None
 
     with SweepBar(enabled=True) as bar:
         result = sweep(

@@ -170,7 +170,11 @@ class LocalEngine:
         from multiprocessing.connection import wait
 
         ctx = multiprocessing.get_context("spawn")
-        blob = pickle.dumps((work, shared), protocol=pickle.HIGHEST_PROTOCOL)
+        try:
+            blob = pickle.dumps((work, shared), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, AttributeError, TypeError) as exc:
+            raise ConfigError(f"the sweep's work cannot be sent to worker processes ({error_text(exc)}): it must be a "
+                              "module-level function, and its data plain values") from None  # fmt: skip
         queue = deque(range(len(cells)))
         attempts = [0] * len(cells)
         live: list[_Worker] = []

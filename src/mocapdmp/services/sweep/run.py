@@ -224,6 +224,7 @@ def sweep(
     engine: str = "local",
     workers: int = 1,
     address: str | None = None,
+    threads: int | None = None,
     force: bool = False,
     progress: SweepProgress | None = None,
 ) -> SweepResult:
@@ -250,14 +251,17 @@ def sweep(
     engine, workers, address
         ``local`` with ``workers`` processes, or ``ray`` (a local cluster of
         ``workers`` CPUs, or the cluster at ``address``).
+    threads
+        ``local``: CPU threads per worker (default: its share of the cores).
     force
         Start ``out`` over.
     progress
         Called with a :class:`SweepEvent` at the start and as each cell finishes.
     """
     plan = plan_sweep(data, folds=folds, grid=grid, metrics=metrics, seeds=seeds, overrides=overrides, validate=validate)
-    result = run_cells(plan.cells, sweep_cell, plan.data, engine=engine, workers=workers, address=address, out=out,
-                       protocol=plan.protocol, same=PROTOCOL_KEYS, force=force, progress=progress)  # fmt: skip
+    result = run_cells(plan.cells, sweep_cell, plan.data, engine=engine, workers=workers, address=address,
+                       threads=threads, out=out, protocol=plan.protocol, same=PROTOCOL_KEYS, force=force,
+                       progress=progress)  # fmt: skip
     return SweepResult(path=Path(out), plan=plan, cells=result)
 
 

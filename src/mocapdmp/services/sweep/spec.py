@@ -180,11 +180,10 @@ def identity(config: Any) -> dict[str, Any]:
 
 def style_of(motion: Motion) -> str | None:
     """The style of a ``LABEL_STYLE_NNN`` motion name (``walk_happy_001``: ``happy``), or None."""
-    name = motion.name
-    if motion.label and name.startswith(motion.label + "_"):
-        name = name[len(motion.label) + 1 :]
-    name = re.sub(r"_\d+$", "", name)
-    return name if name and name != motion.name else None
+    if not motion.label or not motion.name.startswith(motion.label + "_"):
+        return None
+    style = re.sub(r"_\d+$", "", motion.name[len(motion.label) + 1 :])
+    return style or None
 
 
 def make_folds(motions: Sequence[Motion], spec: str | int) -> tuple[tuple[str, ...], ...]:
