@@ -31,10 +31,14 @@ label's mean RMSE / the floor's):
   default (rejection outside the ASF joint limits widened by the training
   data's own excess).
 
-    python benchmarks/generalise.py [--quick] [--folds 0,1,2] [--steps N] [--no-write]
+    python benchmarks/generalise.py [--quick] [--folds 0,1,2] [--steps N] [--workers N] [--sweep FILE.h5] [--no-write]
 
 ``--quick``: folds 0-2, 500 training steps (a check that it runs; its numbers
 are not the section's). Run the full mode under ``nice`` on a shared machine.
+Each fold is a cell of the sweep service (:func:`mocapdmp.services.sweep.run_cells`):
+``--workers N`` runs N folds at a time, and with ``--sweep FILE.h5`` every
+fold is kept as it finishes, so that an interrupted run picks up where it
+stopped.
 """
 
 from __future__ import annotations
@@ -43,6 +47,7 @@ import argparse
 import copy
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -57,6 +62,7 @@ from mocapdmp.models.data import model_values
 from mocapdmp.models.periodic import fit_dmp, joint_limits, limit_excess, make_dmp
 from mocapdmp.services import train
 from mocapdmp.services.reconstruct import reconstruct
+from mocapdmp.services.sweep import Cell, SweepEvent, run_cells
 
 WALKS = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 28, 30, 31, 32, 33, 34]
 RUNS = [17, 19, 20, 21, 22, 23, 24, 25, 26]
@@ -110,8 +116,7 @@ def phase0_rhythmic_copy(model, data):
     return out
 
 
-def run_fold(k: int, motions: dict[int, object], steps: int, scores: dict, sampling: dict) -> float:
-    t0 = time.perf_counter()
+def run_fold(k: int, motions: dict[int, object], steps: int, scores: dict, sampling: dict) -> None:
     held = [n for n in WALKS + RUNS if fold_of(n) == k]
     seen = [n for n in WALKS + RUNS if n not in held]
     config = TrainConfig(steps=steps)
@@ -167,7 +172,48 @@ def run_fold(k: int, motions: dict[int, object], steps: int, scores: dict, sampl
             entry["shrunk"] += drawn.shrunk
             entry["nn"] += [min(aligned_distance(v, d) for d in demos) for v in drawn.values]
             entry["demo_nn"] += demo_nn
-    return time.perf_counter() - t0
+
+
+SAMPLING_KEYS = ("folds", "beyond", "rejected", "shrunk", "nn", "demo_nn")
+
+
+def fold_cell(shared: tuple[dict[int, object], int], cell) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    """Fold ``cell.fold`` as a cell of the sweep service: every number :func:`run_fold` measures, by name.
+
+    ``TRIAL/ROW`` for the unseen trials' scores, ``sampling/LABEL/KIND/KEY[/i]`` for the sampling statistics
+    (lists numbered), so that the folds can run in any process and come back as one sweep file's rows.
+    """
+    motions, steps = shared
+    scores: dict[int, dict[str, float]] = {}
+    sampling: dict = {}
+    run_fold(cell.fold, motions, steps, scores, sampling)
+    out = {f"{n}/{key}": v for n, row in scores.items() for key, v in row.items()}
+    for (lab, kind), entry in sampling.items():
+        for key in SAMPLING_KEYS:
+            value = entry[key]
+            if isinstance(value, list):
+                out.update({f"sampling/{lab}/{kind}/{key}/{i}": float(x) for i, x in enumerate(value)})
+            else:
+                out[f"sampling/{lab}/{kind}/{key}"] = float(value)
+    return out
+
+
+def merge_fold(metrics: dict[str, float], scores: dict, sampling: dict) -> None:
+    """Add one fold's cell (:func:`fold_cell`) to the scores and sampling statistics of every fold."""
+    lists: dict[tuple[str, str, str], list[tuple[int, float]]] = {}
+    for name, value in metrics.items():
+        parts = name.split("/")
+        if parts[0] != "sampling":
+            scores.setdefault(int(parts[0]), {})[parts[1]] = value
+            continue
+        lab, kind, key = parts[1:4]
+        entry = sampling.setdefault((lab, kind), {"folds": 0, "beyond": [], "rejected": 0, "shrunk": 0, "nn": [], "demo_nn": []})
+        if len(parts) == 5:
+            lists.setdefault((lab, kind, key), []).append((int(parts[4]), value))
+        else:
+            entry[key] += int(value) if key in ("folds", "rejected", "shrunk") else value
+    for (lab, kind, key), items in lists.items():
+        sampling[(lab, kind)][key] += [v for _, v in sorted(items)]
 
 
 ROWS = (
@@ -215,8 +261,11 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="folds 0-2 and 500 steps: a check that it runs")
     parser.add_argument("--folds", default=None, help="comma-separated folds (default: all 9; --quick: 0,1,2)")
     parser.add_argument("--steps", type=int, default=None, help="training steps (default: train's; --quick: 500)")
-    parser.add_argument("--budget", type=float, default=None, metavar="MIN",
-                        help="start no new fold after MIN minutes (the section names the folds that ran)")
+    parser.add_argument("--workers", type=int, default=1, help="folds at a time (the sweep service's local engine; "
+                        "0: in this process)")
+    parser.add_argument("--engine", default="local", help="local or ray (the sweep service's engines)")
+    parser.add_argument("--sweep", type=Path, default=None, metavar="FILE.h5",
+                        help="keep each fold in this sweep file as it finishes; a rerun reuses them")
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     folds = [int(f) for f in args.folds.split(",")] if args.folds else (list(range(3)) if args.quick else list(range(N_FOLDS)))
@@ -227,16 +276,22 @@ def main() -> None:
     motions = {n: read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label=label_of(n)) for n in WALKS + RUNS}
     scores: dict[int, dict[str, float]] = {}
     sampling: dict = {}
-    fold_seconds = []
-    done = []
-    for k in folds:
-        if args.budget is not None and done and time.perf_counter() - t0 > 60 * args.budget:
-            print(f"budget of {args.budget:g} min spent: folds {done} ran", flush=True)
-            break
-        fold_seconds.append(run_fold(k, motions, steps, scores, sampling))
-        done.append(k)
-        print(f"fold {k}: {fold_seconds[-1]:.0f} s", flush=True)
-    folds = done
+
+    def report(event: SweepEvent) -> None:
+        if event.row is not None:
+            print(f"fold {event.row.fold}: {event.row.seconds:.0f} s{' ' + event.row.error if event.row.error else ''}",
+                  flush=True)  # fmt: skip
+
+    cells = [Cell(params={}, fold=k, seed=0) for k in folds]
+    protocol = {"kind": "benchmarks/generalise.py", "steps": steps, "trials": WALKS + RUNS, "folds": N_FOLDS}
+    result = run_cells(cells, fold_cell, (motions, steps), engine=args.engine, workers=args.workers, out=args.sweep,
+                       protocol=protocol, same=("kind", "steps", "trials", "folds"), progress=report)  # fmt: skip
+    failed = [r for r in result.rows if not r.ok]
+    if failed:
+        raise SystemExit(f"fold {failed[0].fold} failed: {failed[0].error}")
+    for r in sorted(result.rows, key=lambda r: r.fold):
+        merge_fold(r.metrics, scores, sampling)
+    fold_seconds = [r.seconds for r in result.rows]
     load1 = os.getloadavg()[0]
     seconds = time.perf_counter() - t0
 
@@ -299,7 +354,8 @@ alignment):
         "sample to nearest demonstration (deg)", "demonstration to nearest other", "closest sample"], s_rows)}
 
 Machine: {machine()}; {today()}; {seconds / 60:.1f} min in all ({min(fold_seconds):.0f}-{max(fold_seconds):.0f} s
-per fold: training and evaluation); load average {load0:.1f} at the start, {load1:.1f} at the end (a shared machine).
+per fold: training and evaluation; the folds ran as cells of the sweep service, {result.engine}); load average
+{load0:.1f} at the start, {load1:.1f} at the end (a shared machine).
 """
     print(body)
     if not args.no_write:

@@ -32,10 +32,12 @@ parts go both ways, and inconclusive otherwise.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import math
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -56,6 +58,7 @@ from mocapdmp.models.generation import blend, solve_goal  # noqa: E402
 from mocapdmp.services import evaluate, train  # noqa: E402
 from mocapdmp.services.figures import PlotRequest, plot_to_file, render_to_file  # noqa: E402
 from mocapdmp.services.reconstruct import reconstruct  # noqa: E402
+from mocapdmp.services.sweep import Cell, SweepEvent, run_cells  # noqa: E402
 
 # -- verdicts ------------------------------------------------------------------------------------
 
@@ -427,11 +430,6 @@ def recon_rmse(model, motion) -> tuple[float, float]:  # type: ignore[no-untyped
     return float(e.mean()), float(e.max())
 
 
-def by_seed(results: Sequence[dict[Any, float]]) -> dict[Any, list[float]]:
-    """``[{key: value} per seed]`` to ``{key: [value per seed]}``."""
-    return {k: [r[k] for r in results] for k in results[0]}
-
-
 @dataclass
 class Run:
     settings: Settings
@@ -482,43 +480,274 @@ class Run:
         return f"seed{'s' if len(s) > 1 else ''} {', '.join(map(str, s))}"
 
 
-def exp_depth(r: Run) -> None:
+# -- the experiments: what each seed measures (a cell of the sweep service), then the report of every seed -----------
+
+
+def key(*parts: Any) -> str:
+    """A measured number's name in a cell's metrics: its parts as JSON (tuples become lists)."""
+    return json.dumps(parts, separators=(",", ":"))
+
+
+class Measured(dict):  # type: ignore[type-arg]
+    """A cell's numbers by :func:`key`."""
+
+    def put(self, *parts: Any) -> None:
+        self[key(*parts[:-1])] = float(parts[-1])
+
+
+def over_seeds(results: Sequence[Mapping[str, float]], *parts: Any) -> list[float]:
+    """One number of every seed's cell, in the order of the seeds."""
+    return [res[key(*parts)] for res in results]
+
+
+def figure_link(name: str) -> str:
+    return f"![{name}](reproduction/{name}.png)"
+
+
+def measure_walk(r: Run, seed: int) -> Measured:
+    """Experiments 1-5 and 7 (and 4, which needs no seed, with the first seed): every model of 35_01."""
     s, walk = r.settings, r.walk
-    per_seed_rmse, per_seed_secs, worst = [], [], {}
-    for seed in s.seeds:
-        rm, sc = {}, {}
-        for layers in s.depths:
-            model, secs = r.fit("walk", [walk], seed, model="ae", layers=layers)
-            rm[layers], w = recon_rmse(model, walk)
-            sc[layers] = secs
-            worst.setdefault(layers, []).append(w)
-        per_seed_rmse.append(rm)
-        per_seed_secs.append(sc)
-    rmse, secs = by_seed(per_seed_rmse), by_seed(per_seed_secs)
+    got = Measured()
+    got.put("walk", "channels", len(r.fit("walk", [walk], seed, model="ae")[0].channels))
+    for layers in s.depths:  # 1. depth
+        model, secs = r.fit("walk", [walk], seed, model="ae", layers=layers)
+        rm, worst = recon_rmse(model, walk)
+        got.put("depth", layers, "rmse", rm)
+        got.put("depth", layers, "max", worst)
+        got.put("depth", layers, "secs", secs)
+    for layers in s.nets:  # 2. resampling
+        for frames in (None, s.short_frames):
+            ae, t = r.fit("walk", [walk], seed, model="ae", layers=layers, resample=frames)
+            dm, _ = r.fit("walk", [walk], seed, model="aedmp", layers=layers, resample=frames)
+            n = frames or walk.n_frames
+            got.put("resample", layers, n, "recon", recon_rmse(ae, walk)[0])
+            got.put("resample", layers, n, "roll", evaluate(dm, [walk], goal="own").mean_rmse_deg)
+            got.put("resample", layers, n, "secs", t)
+    clean, _ = r.fit("walk", [walk], seed, model="ae")  # 3. the cost of denoising
+    noisy, _ = r.fit("walk", [walk], seed, model="ae", noise="masking", noise_level=MASKING, noise_input="research")
+    got.put("denoise", "clean", recon_rmse(clean, walk)[0])
+    got.put("denoise", "noisy", recon_rmse(noisy, walk)[0])
+    if seed == s.seeds[0]:  # 4. the per-joint DMP: exact, no seed
+        y = model_values(walk, clean.channels)
+        for n_b in s.bases:
+            for fit in ("ridge", "lwr", "rollout"):
+                d = DiscreteDMP(n_bases=n_b, fit=fit).fit_demos(y, 1 / walk.fps)
+                got.put("basic", fit, n_b, float(per_channel(d.rollout(), y).mean()))
+    dae = None  # 5. observer against integrated
+    for layers in s.nets:
+        for noise in (None, "masking"):
+            for kind in ("aedmp-observer", "aedmp"):
+                kw = {"noise": "masking", "noise_level": MASKING, "noise_input": "research"} if noise else {}
+                model, t = r.fit("walk", [walk], seed, model=kind, layers=layers, **kw)
+                got.put("integrated", layers, noise or "-", kind, "roll", evaluate(model, [walk], goal="own").mean_rmse_deg)
+                got.put("integrated", layers, noise or "-", kind, "secs", t)
+                if layers == REF and noise and kind == "aedmp":
+                    dae = model
+    assert dae is not None
+    y = model_values(walk, dae.channels)
+    got.put("integrated", "mean pose", float(per_channel(y, np.broadcast_to(y.mean(axis=0), y.shape)).mean()))
+    if seed == s.seeds[0]:
+        r.figure("loss", dae, [walk], "exp5-loss")
+    base = dae.generate_values("walk")  # 7. goals, on the denoising integrated model of experiment 5
+    g_stored = dae.movement("walk").dmp.goal_
+    pose = model_values(walk, dae.channels)[-1].copy()
+    j = dae.channels.index("rtibia.rx")
+    pose[j] += GOAL_ASKED_DEG
+    via_joint = dae.generate_values("walk", goal=dae.encode(pose[None])[0])  # the research's way
+    z_walk = dae.encode(model_values(walk, dae.channels))
+    shift = dae.generate_values("walk", goal=g_stored + 0.5 * np.std(z_walk, axis=0))
+    sol = solve_goal(dae, "walk", {"rtibia.rx": float(pose[j])})
+    via_solver = dae.generate_values("walk", goal=sol.goal)
+    n_end = max(1, base.shape[0] // 10)
+    for name, x in (("joint", via_joint), ("shift", shift), ("solver", via_solver)):
+        got.put("goal", f"{name} end", float(x[-n_end:, j].mean() - base[-n_end:, j].mean()))
+        got.put("goal", f"{name} whole", rms(x, base))
+    got.put("goal", "residual", sol.residual_deg)
+    got.put("goal", "stored", sol.unmodified_residual_deg)
+    return got
+
+
+def missing_motions(r: Run) -> tuple[list[Any], list[Any]]:
+    """Experiment 6's walks: the training walk and the held-out ones (clipped in the quick run)."""
+    s, walk = r.settings, r.walk
+    held = [r.trial(n, "walk").frames(0, s.clip_6) for n in s.held_walks_6]
+    return [walk.frames(0, None if s.clip_6 is None else round(s.clip_6 * walk.fps / 30)), *held], held
+
+
+MISSING_METHODS = ("dae", "latent", "mean")
+
+
+def fig_channel_6(r: Run) -> str:
+    s = r.settings
+    return "rtibia.rx" if "rtibia" in s.parts else resolve_channels(s.parts[0], r.sk)[0]
+
+
+def measure_missing(r: Run, seed: int) -> Measured:
+    """Experiment 6: a limb-dropping AE-DMP fills a missing joint of the training walk and of held-out walks."""
+    s, walk = r.settings, r.walk
+    motions, held = missing_motions(r)
+    got = Measured()
+    dae, _ = r.fit("walk", [walk], seed, model="aedmp", noise="limbs", noise_level=LIMBS)
+    for part in s.parts:
+        chans = resolve_channels(part, r.sk)
+        for m in motions:
+            for meth in MISSING_METHODS:
+                got.put("missing", part, m.name, meth, reconstruct(dae, m, missing=chans, method=meth).mean_rmse_deg)
+    if seed == s.seeds[0]:
+        c = fig_channel_6(r)
+        r.figure("reconstruction", dae, [held[0]], "exp6-reconstruction", channel=c, missing=(c.split(".")[0],))
+    return got
+
+
+def splits_8(r: Run, seed: int) -> dict[str, tuple[tuple[int, ...], tuple[int, ...]]]:
+    """Experiment 8's training and held-out trials per movement for a seed (each seed holds out another run)."""
+    s = r.settings
+    held_run = s.runs_pool[-1 - s.seeds.index(seed) % len(s.runs_pool)]
+    return {"walk": (s.walks_8, s.held_walks_8), "run": (tuple(n for n in s.runs_pool if n != held_run), (held_run,))}
+
+
+def measure_generalisation(r: Run, seed: int) -> Measured:
+    """Experiment 8: one model per movement from several demonstrations, against held-out trials."""
+    s = r.settings
+    got = Measured()
+    for label, (train_ids, held_ids) in splits_8(r, seed).items():
+        demos = [r.trial(n, label) for n in train_ids]
+        held = [r.trial(n, label) for n in held_ids]
+        model, t = r.fit(f"{label} {train_ids}", demos, seed, resample=s.frames_8)
+        g = model.generate_values(label)
+
+        def at_len(m):  # type: ignore[no-untyped-def]
+            return resample_values(model_values(m, model.channels), s.frames_8)
+
+        vd, vh = [at_len(m) for m in demos], [at_len(m) for m in held]
+        avg = np.mean(vd, axis=0)
+        got.put("gen", label, "generated", float(np.mean([rms(g, h) for h in vh])))
+        got.put("gen", label, "demo", float(np.mean([rms(d, h) for d in vd for h in vh])))
+        got.put("gen", label, "mean demo", float(np.mean([rms(avg, h) for h in vh])))
+        got.put("gen", label, "secs", t)
+        if seed == s.seeds[0] and label == "walk":
+            r.figure("joints", model, demos[:1], "exp8-joints", channel="rtibia.rx")
+    return got
+
+
+def walk_run(r: Run) -> tuple[str, list[Any]]:
+    s = r.settings
+    runs = s.runs_pool[:-1]
+    return f"walk {s.walks_8} run {runs}", [r.trial(n, "walk") for n in s.walks_8] + [r.trial(n, "run") for n in runs]
+
+
+def centres_9(s: Settings) -> tuple[int, int]:
+    return s.frames_8 // 6, s.frames_8 // 2
+
+
+def variants_10(s: Settings) -> list[tuple[float, bool]]:
+    return [(mu, True) for mu in s.mus] + [(mu, False) for mu in (0.0, s.mus[-1])]
+
+
+def measure_walk_run(r: Run, seed: int) -> Measured:
+    """Experiments 9 and 10: walk and run in one model, and its sparse variants."""
+    s = r.settings
+    name, wr = walk_run(r)
+    got = Measured()
+    both, t = r.fit(name, wr, seed, resample=s.frames_8)  # 9.
+    for lab in ("walk", "run"):
+        scores = evaluate(both, [m for m in wr if m.label == lab], goal="own").motions
+        got.put("walkrun", f"alone {lab}", float(np.mean([x.mean_rmse_deg for x in scores])))
+    walk_g = both.generate_values("walk")
+    run_g = both.generate_values("run", frames=s.frames_8)
+    run_mv = both.movement("run").dmp
+    from_run = both.generate_values("walk", start=(run_mv.y0_, run_mv.yd0_))
+    tail = slice(int(0.7 * walk_g.shape[0]), None)
+    head = slice(0, max(2, walk_g.shape[0] // 10))
+    got.put("walkrun", "head", rms(from_run[head], walk_g[head]))
+    got.put("walkrun", "tail", rms(from_run[tail], walk_g[tail]))
+    jumps = []
+    n_end = max(2, s.frames_8 // 15)
+    for c in centres_9(s):
+        b = blend(both, "walk", "run", center=c, frames=s.frames_8)
+        x = both.decode(b.z)
+        got.put("walkrun", f"start {c:g}", rms(x[:n_end], walk_g[:n_end]))
+        got.put("walkrun", f"end {c:g}", rms(x[-n_end:], run_g[-n_end:]))
+        jumps.append(float(np.abs(np.diff(x, axis=0)).max()))
+        if seed == s.seeds[0] and c == s.frames_8 // 2:
+            render_to_file(both.complete(x, "walk", name="walk-to-run", fps=b.fps, fill=b.fill),
+                           r.out / "reproduction" / "exp9-walk-to-run.png", force=True)  # fmt: skip
+    got.put("walkrun", "blend jump", max(jumps))
+    got.put("walkrun", "own jump", max(float(np.abs(np.diff(v, axis=0)).max()) for v in (walk_g, run_g)))
+    got.put("walkrun", "secs", t)
+    if seed == s.seeds[0]:
+        r.figure("latent", both, wr, "exp9-latent")
+    y = [model_values(m, both.channels) for m in wr]  # 10. (the channels are the data's: the same for every seed)
+    for mu, norm in variants_10(s):
+        model, t = r.fit(name, wr, seed, resample=s.frames_8, sparsity=mu, decoder_norm=norm)
+        spreads = []
+        for i, lab in enumerate(("walk", "run")):
+            z = np.concatenate([model.encode(v) for v, m in zip(y, wr) if m.label == lab])
+            sd = z.std(axis=0)
+            got.put("sparsity", mu, norm, "active", i, int((sd > ACTIVE * sd.max()).sum()))
+            spreads.append(float(np.sqrt(np.mean(sd**2))))
+        w = model._net().first_decoder_weight().detach().double().norm(dim=0).numpy()
+        for k, value in (("rmse", evaluate(model, wr, goal="own").mean_rmse_deg), ("spread", float(np.mean(spreads))),
+                         ("norm", float(w.mean())), ("norm dev", float(np.abs(w - 1).max())), ("secs", t)):
+            got.put("sparsity", mu, norm, k, value)  # fmt: skip
+    got.put("sparsity", "mean pose",
+            float(np.mean([per_channel(v, np.broadcast_to(np.concatenate(y).mean(axis=0), v.shape)).mean() for v in y])))
+    return got
+
+
+GROUPS: dict[str, Callable[[Run, int], Measured]] = {
+    "walk": measure_walk,
+    "walk-run": measure_walk_run,
+    "generalisation": measure_generalisation,
+    "missing": measure_missing,
+}
+"""The cells of a run, one per group and seed, longest first (so that the workers finish together)."""
+
+
+_warm: list[bool] = []
+
+
+def warm_up(r: Run) -> None:
+    """Train once, untimed, in a process that has not trained yet: the first training of a process also loads
+    what training imports lazily, which would otherwise count in the training time of whichever model came first."""
+    if not _warm:
+        train([r.walk.frames(0, 12)], TrainConfig(steps=1, layers=REF, dmp_type="discrete", root="in-place"))
+        _warm.append(True)
+
+
+def experiment_cell(shared: tuple[Settings, Path, bool], cell: Cell) -> dict[str, float]:
+    """One group of experiments for one seed, as a cell of the sweep service (in any process)."""
+    settings, out, quick = shared
+    r = Run(settings, out, quick)
+    warm_up(r)
+    got = GROUPS[cell.params["group"]](r, cell.seed)
+    got.put("models", len(r.cache))
+    return dict(got)
+
+
+def report_depth(r: Run, res: Sequence[Mapping[str, float]]) -> None:
+    s, walk = r.settings, r.walk
+    rmse = {k: over_seeds(res, "depth", k, "rmse") for k in s.depths}
+    secs = {k: over_seeds(res, "depth", k, "secs") for k in s.depths}
+    worst = {k: over_seeds(res, "depth", k, "max") for k in s.depths}
     rows = [[",".join(map(str, k)), pm(rmse[k]), pm(worst[k], 2), pm(secs[k], 1)] for k in s.depths]
     r.section(
         "1. Autoencoder depth",
         f"The autoencoder alone (`ae`), {s.steps} Adam steps on 35_01 ({walk.n_frames} frames at {walk.fps:g} fps, "
-        f"{len(r.fit('walk', [walk], s.seeds[0], model='ae')[0].channels)} channels), {r.seeds_text}; reconstruction "
+        f"{int(res[0][key('walk', 'channels')])} channels), {r.seeds_text}; reconstruction "
         "RMSE per channel, mean and max over channels, in degrees (mean ± standard deviation over seeds).",
         table(["layers", "mean RMSE", "max RMSE", "train (s)"], rows),
         r.add(verdict_depth(rmse, secs, s.depths[-1])),
     )
 
 
-def exp_resample(r: Run) -> None:
+def report_resample(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s, walk = r.settings, r.walk
-    recon, roll, secs = {}, {}, {}
-    for seed in s.seeds:
-        for layers in s.nets:
-            for frames in (None, s.short_frames):
-                ae, t = r.fit("walk", [walk], seed, model="ae", layers=layers, resample=frames)
-                dm, _ = r.fit("walk", [walk], seed, model="aedmp", layers=layers, resample=frames)
-                key = (layers, frames or walk.n_frames)
-                recon.setdefault(key, []).append(recon_rmse(ae, walk)[0])
-                roll.setdefault(key, []).append(evaluate(dm, [walk], goal="own").mean_rmse_deg)
-                secs.setdefault(key, []).append(t)
-    rows = [[",".join(map(str, k[0])), k[1], pm(recon[k]), pm(roll[k]), pm(secs[k], 1)] for k in recon]
+    keys = [(layers, frames or walk.n_frames) for layers in s.nets for frames in (None, s.short_frames)]
+    recon = {k: over_seeds(res, "resample", *k, "recon") for k in keys}
+    roll = {k: over_seeds(res, "resample", *k, "roll") for k in keys}
+    secs = {k: over_seeds(res, "resample", *k, "secs") for k in keys}
+    rows = [[",".join(map(str, k[0])), k[1], pm(recon[k]), pm(roll[k]), pm(secs[k], 1)] for k in keys]
     r.section(
         f"2. Full {walk.n_frames} frames against resampled to {s.short_frames}",
         "Reconstruction of the `ae` and the free-rollout RMSE of an `aedmp` with the same layers (degrees, "
@@ -528,14 +757,9 @@ def exp_resample(r: Run) -> None:
     )
 
 
-def exp_denoise(r: Run) -> None:
-    s, walk = r.settings, r.walk
-    clean, noisy = [], []
-    for seed in s.seeds:
-        c, _ = r.fit("walk", [walk], seed, model="ae")
-        n, _ = r.fit("walk", [walk], seed, model="ae", noise="masking", noise_level=MASKING, noise_input="research")
-        clean.append(recon_rmse(c, walk)[0])
-        noisy.append(recon_rmse(n, walk)[0])
+def report_denoise(r: Run, res: Sequence[Mapping[str, float]]) -> None:
+    s = r.settings
+    clean, noisy = over_seeds(res, "denoise", "clean"), over_seeds(res, "denoise", "noisy")
     r.section(
         "3. The reconstruction cost of denoising",
         f"[60,42,25,5] `ae` on 35_01, {s.steps} steps, {r.seeds_text}, without and with masking noise {MASKING:g} (the "
@@ -545,16 +769,13 @@ def exp_denoise(r: Run) -> None:
     )
 
 
-def exp_basic(r: Run) -> None:
+def report_basic(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s, walk = r.settings, r.walk
-    model, _ = r.fit("walk", [walk], s.seeds[0], model="ae")
-    y = model_values(walk, model.channels)
     rows, errors = [], {}
     for n_b in s.bases:
         row: list[object] = [n_b]
         for fit in ("ridge", "lwr", "rollout"):
-            d = DiscreteDMP(n_bases=n_b, fit=fit).fit_demos(y, 1 / walk.fps)
-            errors[(fit, n_b)] = float(per_channel(d.rollout(), y).mean())
+            errors[(fit, n_b)] = res[0][key("basic", fit, n_b)]
             row.append(f"{errors[(fit, n_b)]:.3f}")
         rows.append(row)
     r.section(
@@ -567,23 +788,12 @@ def exp_basic(r: Run) -> None:
     )
 
 
-def exp_integrated(r: Run) -> dict[int, Any]:
-    s, walk = r.settings, r.walk
-    roll: dict[Any, list[float]] = {}
-    secs: dict[Any, list[float]] = {}
-    dae = {}
-    for seed in s.seeds:
-        for layers in s.nets:
-            for noise in (None, "masking"):
-                for kind in ("aedmp-observer", "aedmp"):
-                    kw = {"noise": "masking", "noise_level": MASKING, "noise_input": "research"} if noise else {}
-                    model, t = r.fit("walk", [walk], seed, model=kind, layers=layers, **kw)
-                    roll.setdefault((layers, noise, kind), []).append(evaluate(model, [walk], goal="own").mean_rmse_deg)
-                    secs.setdefault((layers, noise, kind), []).append(t)
-                    if layers == REF and noise and kind == "aedmp":
-                        dae[seed] = model
-    y = model_values(walk, dae[s.seeds[0]].channels)
-    mean_pose = float(per_channel(y, np.broadcast_to(y.mean(axis=0), y.shape)).mean())
+def report_integrated(r: Run, res: Sequence[Mapping[str, float]]) -> None:
+    s = r.settings
+    keys = [(layers, noise, kind) for layers in s.nets for noise in (None, "masking") for kind in ("aedmp-observer", "aedmp")]
+    roll = {k: over_seeds(res, "integrated", k[0], k[1] or "-", k[2], "roll") for k in keys}
+    secs = {k: over_seeds(res, "integrated", k[0], k[1] or "-", k[2], "secs") for k in keys}
+    mean_pose = res[0][key("integrated", "mean pose")]
     rows = [[k[2], ",".join(map(str, k[0])), k[1] or "-", pm(v), pm(secs[k], 1)] for k, v in roll.items()]
     r.section(
         "5. Non-integrated (observer) against integrated AE-DMP",
@@ -591,35 +801,23 @@ def exp_integrated(r: Run) -> dict[int, Any]:
         f"{MASKING:g}; the walk's mean pose is {mean_pose:.3f} degrees from it. The loss figure is seed {s.seeds[0]}'s "
         "denoising integrated model.",
         table(["model", "layers", "noise", "rollout RMSE", "train (s)"], rows),
-        r.figure("loss", dae[s.seeds[0]], [walk], "exp5-loss"),
+        figure_link("exp5-loss"),
         r.add(verdict_integrated(roll, mean_pose)),
     )
-    return dae
 
 
-def exp_missing(r: Run) -> None:
+def report_missing(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s, walk = r.settings, r.walk
-    held = [r.trial(n, "walk").frames(0, s.clip_6) for n in s.held_walks_6]
-    motions = [walk.frames(0, None if s.clip_6 is None else round(s.clip_6 * walk.fps / 30)), *held]
-    methods = ("dae", "latent", "mean")
-    errs: dict[tuple[str, str, str], list[float]] = {}
-    for seed in s.seeds:
-        dae, _ = r.fit("walk", [walk], seed, model="aedmp", noise="limbs", noise_level=LIMBS)
-        for part in s.parts:
-            chans = resolve_channels(part, r.sk)
-            for m in motions:
-                for meth in methods:
-                    e = reconstruct(dae, m, missing=chans, method=meth).mean_rmse_deg
-                    errs.setdefault((part, m.name, meth), []).append(e)
-    rows = [[part, len(resolve_channels(part, r.sk))] + [pm(errs[(part, m.name, meth)], 2) for m in motions for meth in methods]
+    motions, held = missing_motions(r)
+    errs = {(part, m.name, meth): over_seeds(res, "missing", part, m.name, meth)
+            for part in s.parts for m in motions for meth in MISSING_METHODS}  # fmt: skip
+    rows = [[part, len(resolve_channels(part, r.sk))] + [pm(errs[(part, m.name, meth)], 2) for m in motions for meth in MISSING_METHODS]
             for part in s.parts]  # fmt: skip
     held_mean = {
         part: tuple(list(np.mean([errs[(part, m.name, meth)] for m in held], axis=0)) for meth in ("dae", "mean"))
         for part in s.parts
     }
-    header = ["missing", "channels"] + [f"{m.name} {meth}" for m in motions for meth in methods]
-    first, _ = r.fit("walk", [walk], s.seeds[0], model="aedmp", noise="limbs", noise_level=LIMBS)
-    fig_channel = "rtibia.rx" if "rtibia" in s.parts else resolve_channels(s.parts[0], r.sk)[0]
+    header = ["missing", "channels"] + [f"{m.name} {meth}" for m in motions for meth in MISSING_METHODS]
     r.section(
         "6. Missing-joint reconstruction with the denoising AE-DMP",
         f"An `aedmp` trained on 35_01 ({walk.fps:g} fps) with limb-dropping noise {LIMBS:g}, {r.seeds_text}; the joint is "
@@ -628,33 +826,14 @@ def exp_missing(r: Run) -> None:
         + ("" if s.clip_6 is None else f", the first {s.clip_6 / 30:.1f} s of each")
         + ". RMS error over the missing values, degrees; the verdict uses the held-out walks only.",
         table(header, rows),
-        r.figure("reconstruction", first, [held[0]], "exp6-reconstruction", channel=fig_channel,
-                 missing=(fig_channel.split(".")[0],)),  # fmt: skip
+        figure_link("exp6-reconstruction"),
         r.add(verdict_missing(held_mean)),  # type: ignore[arg-type]
     )
 
 
-def exp_goal(r: Run, dae: dict[int, Any]) -> None:
-    s, walk = r.settings, r.walk
-    cols: dict[str, list[float]] = {}
-    for seed in s.seeds:
-        model = dae[seed]
-        base = model.generate_values("walk")
-        g_stored = model.movement("walk").dmp.goal_
-        pose = model_values(walk, model.channels)[-1].copy()
-        j = model.channels.index("rtibia.rx")
-        pose[j] += GOAL_ASKED_DEG
-        via_joint = model.generate_values("walk", goal=model.encode(pose[None])[0])  # the research's way
-        z_walk = model.encode(model_values(walk, model.channels))
-        shift = model.generate_values("walk", goal=g_stored + 0.5 * np.std(z_walk, axis=0))
-        sol = solve_goal(model, "walk", {"rtibia.rx": float(pose[j])})
-        via_solver = model.generate_values("walk", goal=sol.goal)
-        n_end = max(1, base.shape[0] // 10)
-        for name, x in (("joint", via_joint), ("shift", shift), ("solver", via_solver)):
-            cols.setdefault(f"{name} end", []).append(float(x[-n_end:, j].mean() - base[-n_end:, j].mean()))
-            cols.setdefault(f"{name} whole", []).append(rms(x, base))
-        cols.setdefault("residual", []).append(sol.residual_deg)
-        cols.setdefault("stored", []).append(sol.unmodified_residual_deg)
+def report_goal(r: Run, res: Sequence[Mapping[str, float]]) -> None:
+    cols = {name: over_seeds(res, "goal", name) for name in
+            ("joint end", "joint whole", "shift end", "shift whole", "solver end", "solver whole", "residual", "stored")}  # fmt: skip
     rows = [
         [f"joint-space goal (+{GOAL_ASKED_DEG:g} degrees knee), encoded", pm(cols["joint end"], 2), pm(cols["joint whole"], 2)],
         ["latent goal moved by half a std", pm(cols["shift end"], 2), pm(cols["shift whole"], 2)],
@@ -672,41 +851,16 @@ def exp_goal(r: Run, dae: dict[int, Any]) -> None:
     )
 
 
-def exp_generalisation(r: Run) -> None:
+def report_generalisation(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s = r.settings
-    gen: dict[str, list[float]] = {}
-    demo: dict[str, list[float]] = {}
-    mean_demo: dict[str, list[float]] = {}
-    secs: dict[str, list[float]] = {}
-    held_names: dict[str, set[str]] = {}
-    fig = None
-    for i, seed in enumerate(s.seeds):
-        held_run = s.runs_pool[-1 - i % len(s.runs_pool)]
-        splits = {
-            "walk": (s.walks_8, s.held_walks_8),
-            "run": (tuple(n for n in s.runs_pool if n != held_run), (held_run,)),
-        }
-        for label, (train_ids, held_ids) in splits.items():
-            demos = [r.trial(n, label) for n in train_ids]
-            held = [r.trial(n, label) for n in held_ids]
-            model, t = r.fit(f"{label} {train_ids}", demos, seed, resample=s.frames_8)
-            g = model.generate_values(label)
-
-            def at_len(m):  # type: ignore[no-untyped-def]
-                return resample_values(model_values(m, model.channels), s.frames_8)
-
-            vd, vh = [at_len(m) for m in demos], [at_len(m) for m in held]
-            avg = np.mean(vd, axis=0)
-            gen.setdefault(label, []).append(float(np.mean([rms(g, h) for h in vh])))
-            demo.setdefault(label, []).append(float(np.mean([rms(d, h) for d in vd for h in vh])))
-            mean_demo.setdefault(label, []).append(float(np.mean([rms(avg, h) for h in vh])))
-            secs.setdefault(label, []).append(t)
-            held_names.setdefault(label, set()).update(m.name for m in held)
-            if fig is None and label == "walk":
-                fig = (model, demos)
-    rows = [[lab, len(s.walks_8) if lab == "walk" else len(s.runs_pool) - 1, ", ".join(sorted(held_names[lab])),
+    labels = ("walk", "run")
+    gen = {lab: over_seeds(res, "gen", lab, "generated") for lab in labels}
+    demo = {lab: over_seeds(res, "gen", lab, "demo") for lab in labels}
+    mean_demo = {lab: over_seeds(res, "gen", lab, "mean demo") for lab in labels}
+    secs = {lab: over_seeds(res, "gen", lab, "secs") for lab in labels}
+    held_names = {lab: sorted({f"35_{n:02d}" for seed in s.seeds for n in splits_8(r, seed)[lab][1]}) for lab in labels}
+    rows = [[lab, len(s.walks_8) if lab == "walk" else len(s.runs_pool) - 1, ", ".join(held_names[lab]),
              pm(secs[lab], 0), pm(gen[lab], 2), pm(demo[lab], 2), pm(mean_demo[lab], 2)] for lab in gen]  # fmt: skip
-    assert fig is not None
     r.section(
         f"8. Generalisation: several demonstrations at {s.frames_8} frames in one model",
         f"An `aedmp` per movement on the training trials resampled to {s.frames_8} frames ({s.steps} steps, "
@@ -715,51 +869,18 @@ def exp_generalisation(r: Run) -> None:
         "of the generated movement (stored start and goal), of each training demonstration (the average over "
         "them), and of the demonstrations' frame-wise mean (a reference, not a model).",
         table(["movement", "demos", "held out", "train (s)", "generated", "a demonstration", "their mean"], rows),
-        r.figure("joints", fig[0], fig[1][:1], "exp8-joints", channel="rtibia.rx"),
+        figure_link("exp8-joints"),
         r.add(verdict_generalisation(gen, demo, mean_demo)),
     )
 
 
-def walk_run(r: Run) -> tuple[str, list[Any]]:
+def report_walk_run(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s = r.settings
-    runs = s.runs_pool[:-1]
-    return f"walk {s.walks_8} run {runs}", [r.trial(n, "walk") for n in s.walks_8] + [r.trial(n, "run") for n in runs]
-
-
-def exp_walk_run(r: Run) -> None:
-    s = r.settings
-    name, wr = walk_run(r)
-    cols: dict[str, list[float]] = {}
-    fig = None
-    for seed in s.seeds:
-        both, t = r.fit(name, wr, seed, resample=s.frames_8)
-        for lab in ("walk", "run"):
-            scores = evaluate(both, [m for m in wr if m.label == lab], goal="own").motions
-            cols.setdefault(f"alone {lab}", []).append(float(np.mean([x.mean_rmse_deg for x in scores])))
-        walk_g = both.generate_values("walk")
-        run_g = both.generate_values("run", frames=s.frames_8)
-        run_mv = both.movement("run").dmp
-        from_run = both.generate_values("walk", start=(run_mv.y0_, run_mv.yd0_))
-        tail = slice(int(0.7 * walk_g.shape[0]), None)
-        head = slice(0, max(2, walk_g.shape[0] // 10))
-        cols.setdefault("head", []).append(rms(from_run[head], walk_g[head]))
-        cols.setdefault("tail", []).append(rms(from_run[tail], walk_g[tail]))
-        jumps = []
-        n_end = max(2, s.frames_8 // 15)
-        for c in (s.frames_8 // 6, s.frames_8 // 2):
-            b = blend(both, "walk", "run", center=c, frames=s.frames_8)
-            x = both.decode(b.z)
-            cols.setdefault(f"start {c:g}", []).append(rms(x[:n_end], walk_g[:n_end]))
-            cols.setdefault(f"end {c:g}", []).append(rms(x[-n_end:], run_g[-n_end:]))
-            jumps.append(float(np.abs(np.diff(x, axis=0)).max()))
-            if fig is None and c == s.frames_8 // 2:
-                render_to_file(both.complete(x, "walk", name="walk-to-run", fps=b.fps, fill=b.fill),
-                               r.out / "reproduction" / "exp9-walk-to-run.png", force=True)  # fmt: skip
-                fig = both
-        cols.setdefault("blend jump", []).append(max(jumps))
-        cols.setdefault("own jump", []).append(max(float(np.abs(np.diff(v, axis=0)).max()) for v in (walk_g, run_g)))
-        cols.setdefault("secs", []).append(t)
-    c1, c2 = s.frames_8 // 6, s.frames_8 // 2
+    c1, c2 = centres_9(s)
+    names = ["alone walk", "alone run", "head", "tail", f"start {c1:g}", f"end {c1:g}", f"start {c2:g}", f"end {c2:g}",
+             "blend jump", "own jump", "secs"]  # fmt: skip
+    cols = {n: over_seeds(res, "walkrun", n) for n in names}
+    n_end = max(2, s.frames_8 // 15)
     rows = [
         ["each movement alone, free rollout (walk / run)", f"{pm(cols['alone walk'], 2)} / {pm(cols['alone run'], 2)}"],
         ["walk started from the run's state: first 10% vs the walk", pm(cols["head"], 2)],
@@ -779,33 +900,17 @@ def exp_walk_run(r: Run) -> None:
         f"{s.seeds[0]}'s.",
         table(["experiment", "RMS (degrees)"], rows),
         "![walk to run](reproduction/exp9-walk-to-run.png)",
-        r.figure("latent", fig, wr, "exp9-latent"),
+        figure_link("exp9-latent"),
         r.add(verdict_attraction(cols["head"], cols["tail"], cols["blend jump"], cols["own jump"])),
     )
 
 
-def exp_sparsity(r: Run) -> None:
+def report_sparsity(r: Run, res: Sequence[Mapping[str, float]]) -> None:
     s = r.settings
-    name, wr = walk_run(r)
-    y = [model_values(m, r.fit(name, wr, s.seeds[0], resample=s.frames_8)[0].channels) for m in wr]
-    variants = [(mu, True) for mu in s.mus] + [(mu, False) for mu in (0.0, s.mus[-1])]
-    active: dict[tuple[float, bool], list[list[int]]] = {}
-    cols: dict[tuple[str, float, bool], list[float]] = {}
-    for seed in s.seeds:
-        for mu, norm in variants:
-            model, t = r.fit(name, wr, seed, resample=s.frames_8, sparsity=mu, decoder_norm=norm)
-            counts, spreads = [], []
-            for lab in ("walk", "run"):
-                z = np.concatenate([model.encode(v) for v, m in zip(y, wr) if m.label == lab])
-                sd = z.std(axis=0)
-                counts.append(int((sd > ACTIVE * sd.max()).sum()))
-                spreads.append(float(np.sqrt(np.mean(sd**2))))
-            active.setdefault((mu, norm), []).append(counts)
-            w = model._net().first_decoder_weight().detach().double().norm(dim=0).numpy()
-            for key, value in (("rmse", evaluate(model, wr, goal="own").mean_rmse_deg), ("spread", float(np.mean(spreads))),
-                               ("norm", float(w.mean())), ("norm dev", float(np.abs(w - 1).max())), ("secs", t)):
-                cols.setdefault((key, mu, norm), []).append(value)  # fmt: skip
-    mean_pose = float(np.mean([per_channel(v, np.broadcast_to(np.concatenate(y).mean(axis=0), v.shape)).mean() for v in y]))
+    variants = variants_10(s)
+    active = {v: [[int(x[key("sparsity", *v, "active", i)]) for i in range(2)] for x in res] for v in variants}
+    cols = {(k, *v): over_seeds(res, "sparsity", *v, k) for v in variants for k in ("rmse", "spread", "norm", "norm dev", "secs")}
+    mean_pose = res[0][key("sparsity", "mean pose")]
     rows = [[f"{mu:g}", "unit-norm" if norm else "free", " ".join("/".join(map(str, c)) for c in active[(mu, norm)]),
              pm(cols[("spread", mu, norm)], 3), pm(cols[("norm", mu, norm)], 3), pm(cols[("rmse", mu, norm)], 2),
              pm(cols[("secs", mu, norm)], 0)] for mu, norm in variants]  # fmt: skip
@@ -837,21 +942,57 @@ def exp_sparsity(r: Run) -> None:
     )
 
 
-def run(settings: Settings, out: Path, *, quick: bool = False, progress: Callable[[str], None] | None = None) -> Path:
-    """Run every experiment and write ``out/reproduction.md`` (figures in ``out/reproduction/``)."""
+REPORTS: tuple[tuple[str, Callable[[Run, Sequence[Mapping[str, float]]], None]], ...] = (
+    ("walk", report_depth), ("walk", report_resample), ("walk", report_denoise), ("walk", report_basic),
+    ("walk", report_integrated), ("missing", report_missing), ("walk", report_goal),
+    ("generalisation", report_generalisation), ("walk-run", report_walk_run), ("walk-run", report_sparsity),
+)  # fmt: skip
+"""Experiments 1 to 10 in order: the group whose cells measured it, and the function that writes its section."""
+
+
+def run(
+    settings: Settings,
+    out: Path,
+    *,
+    quick: bool = False,
+    progress: Callable[[str], None] | None = None,
+    workers: int = 0,
+    engine: str = "local",
+    threads: int | None = None,
+    sweep: Path | None = None,
+) -> Path:
+    """Run every experiment and write ``out/reproduction.md`` (figures in ``out/reproduction/``).
+
+    Each group of experiments (:data:`GROUPS`) for each seed is a cell of the sweep service
+    (:func:`mocapdmp.services.sweep.run_cells`), run ``workers`` at a time (0: in this process); with
+    ``sweep``, every cell is kept in that sweep file as it finishes and a rerun reuses it (its figures
+    are those the first run drew in ``out``).
+    """
     t_start = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     r = Run(settings, out, quick)
-    dae: dict[int, Any] = {}
-    steps: list[Callable[[], Any]] = [
-        lambda: exp_depth(r), lambda: exp_resample(r), lambda: exp_denoise(r), lambda: exp_basic(r),
-        lambda: dae.update(exp_integrated(r)), lambda: exp_missing(r), lambda: exp_goal(r, dae),
-        lambda: exp_generalisation(r), lambda: exp_walk_run(r), lambda: exp_sparsity(r),
-    ]  # fmt: skip
-    for i, step in enumerate(steps, 1):
-        step()
-        if progress is not None:
-            progress(f"experiment {i} done at {time.perf_counter() - t_start:.0f} s")
+    cells = [Cell(params={"group": g}, fold=0, seed=seed) for g in GROUPS for seed in settings.seeds]
+
+    def report(event: SweepEvent) -> None:
+        if progress is not None and event.row is not None:
+            what = f"{event.row.params['group']} seed {event.row.seed}"
+            progress(f"{what} {'failed: ' + event.row.error if event.row.error else 'done'} at "
+                     f"{time.perf_counter() - t_start:.0f} s ({event.done}/{event.total})")  # fmt: skip
+
+    protocol = {"kind": "benchmarks/reproduce.py", "settings": json.loads(json.dumps(dataclasses.asdict(settings))),
+                "out": str(out.resolve())}  # fmt: skip
+    result = run_cells(cells, experiment_cell, (settings, out, quick), engine=engine, workers=workers, threads=threads,
+                       out=sweep, protocol=protocol, same=("kind", "settings", "out"), progress=report)  # fmt: skip
+    failed = [row for row in result.rows if not row.ok]
+    if failed:
+        raise RuntimeError(f"{failed[0].params['group']} seed {failed[0].seed} failed: {failed[0].error}")
+    by_group: dict[str, list[Mapping[str, float]]] = {g: [] for g in GROUPS}
+    for row in result.rows:  # cells are planned by group, then seed: each group's list is in the seeds' order
+        by_group[row.params["group"]].append(row.metrics)
+    for group, write in REPORTS:
+        write(r, by_group[group])
+    models = int(sum(row.metrics[key("models")] for row in result.rows))
+
     counts = {o: sum(v.outcome == o for v in r.verdicts) for o in OUTCOMES}
     head = [
         "# Reproducing the research on real data",
@@ -859,7 +1000,7 @@ def run(settings: Settings, out: Path, *, quick: bool = False, progress: Callabl
         f"Written by `benchmarks/reproduce.py{' --quick' if quick else ''}` on {today()}, {machine()}; "
         f"torch threads {torch.get_num_threads()}; whole run {time.perf_counter() - t_start:.0f} s; {r.seeds_text}; "
         f"{settings.steps} training steps per "
-        f"model; {len(r.cache)} models trained. CMU subject 35 from `../shared/data/cmu35` (35_01 at "
+        f"model; {models} models trained. CMU subject 35 from `../shared/data/cmu35` (35_01 at "
         f"{r.walk.fps:g} fps, the other trials at 30 fps); latent 5, 40 bases, the research's 60,42,25,5 network "
         "unless a row says otherwise. Tables give the mean ± standard deviation over seeds.",
         "",
@@ -898,10 +1039,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     p.add_argument("--threads", type=int, default=1,
                    help="torch threads (default 1: these small networks gain nothing from more, and a shared "
                    "machine makes several threads wait on each other)")  # fmt: skip
+    p.add_argument("--workers", type=int, default=1,
+                   help="cells (a group of experiments for one seed) at a time, each in a worker process of the sweep "
+                   "service (0: in this process)")  # fmt: skip
+    p.add_argument("--engine", default="local", help="local or ray (the sweep service's engines)")
+    p.add_argument("--sweep", type=Path, default=None, metavar="FILE.h5",
+                   help="keep every cell in this sweep file as it finishes; a rerun reuses them")  # fmt: skip
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     t = time.perf_counter()
-    path = run(QUICK if args.quick else FULL, args.out, quick=args.quick, progress=lambda m: print(m, file=sys.stderr))
+    path = run(QUICK if args.quick else FULL, args.out, quick=args.quick, progress=lambda m: print(m, file=sys.stderr),
+               workers=args.workers, engine=args.engine, threads=args.threads, sweep=args.sweep)  # fmt: skip
     print(f"wrote {path} in {time.perf_counter() - t:.0f} s")
 
 
