@@ -3,8 +3,9 @@
 Six trials of 24 frames, two settings, three folds, trainings of a few
 steps (``MOCAPDMP_MAX_STEPS``): what is checked is what the command does
 with the cells, not how well they train (that is benchmarks/sweep.py).
-The same cells on the Ray engine, and in this process, are
-tests/services/test_sweep_ray.py's.
+The cells run in this process here (worker processes cost a start each):
+the guide's sweep (tests/test_docs.py) runs real trainings in two worker
+processes, tests/services/test_sweep_ray.py on the Ray engine.
 """
 
 from __future__ import annotations
@@ -35,9 +36,9 @@ def metrics(cells):  # type: ignore[no-untyped-def]
     return np.array([[c["metric"]["rollout"], c["metric"]["observe:8"]] for c in cells])
 
 
-def test_sweep_runs_every_cell_in_a_worker_and_a_rerun_reuses_them(data, tmp_path):
+def test_sweep_runs_every_cell_and_a_rerun_reuses_them(data, tmp_path):
     out = tmp_path / "sweep.h5"
-    r = run("sweep", data, *ARGS, "--workers", "1", "--out", out, "--json")
+    r = run("sweep", data, *ARGS, "--workers", "0", "--out", out, "--json")
     assert r.exit_code == 0, r.stderr
     cells = json.loads(r.stdout)["cells"]
     assert [(c["params"], c["fold"], c["seed"]) for c in cells] == [({"dmp.basis": b}, f, 0) for b in (5, 10) for f in range(3)]

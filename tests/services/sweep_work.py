@@ -20,23 +20,19 @@ def arithmetic(shared, cell):  # type: ignore[no-untyped-def]
 
 
 def killed_once(shared, cell):  # type: ignore[no-untyped-def]
-    """Fold 1 waits to be killed the first time (its pid written for the test); every other call works."""
-    folder = Path(shared)
+    """Fold 1 waits to be killed the first time (its pid written for the test); fold 3's worker, if ``shared[1]``,
+    dies every time (SIGKILL, as the kernel's OOM killer or `kill -9` would); every other call works."""
+    folder, fold3_dies = Path(shared[0]), shared[1]
     if cell.fold == 1:
         marker = folder / "fold1.pid"
         first = not marker.exists()
         marker.write_text(f"{os.getpid()}\n")
         if first:
             time.sleep(120)  # the test kills this process with SIGKILL long before
+    elif cell.fold == 3 and fold3_dies:
+        os.kill(os.getpid(), signal.SIGKILL)
     else:
         time.sleep(0.05)
-    return {"m": float(cell.fold)}
-
-
-def kills_itself(shared, cell):  # type: ignore[no-untyped-def]
-    """Fold 1's worker dies every time: SIGKILL, as the kernel's OOM killer or `kill -9` would."""
-    if cell.fold == 1:
-        os.kill(os.getpid(), signal.SIGKILL)
     return {"m": float(cell.fold)}
 
 
@@ -58,3 +54,8 @@ def six_trials(cmu35: Path, out: Path, frames: int = 24) -> Path:
     motions = [read_amc(cmu35 / "30fps" / f"35_{n:02d}.amc", skeleton, fps=30, label=label).frames(0, frames)
                for n, label in TRIALS]  # fmt: skip
     return write_dataset(out, Dataset(skeleton=skeleton, motions=tuple(motions)))
+
+
+def diverges(shared, cell):  # type: ignore[no-untyped-def]
+    """Fold 0's training diverged: its rollout is NaN, its other metric is not."""
+    return {"rollout": float("nan") if cell.fold == 0 else 1.0, "observe:10": 2.0}

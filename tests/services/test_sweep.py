@@ -32,7 +32,7 @@ from mocapdmp.services.sweep.engines import ATTEMPTS, LocalEngine
 from mocapdmp.services.sweep.spec import parse_metrics, parse_validation, style_of
 
 from ..helpers import ROOT
-from .sweep_work import arithmetic, killed_once, kills_itself, slow
+from .sweep_work import arithmetic, diverges, killed_once, slow
 
 def cells_of(values, folds=3, seeds=(0,)):  # type: ignore[no-untyped-def]
     return [Cell(params={"x": v}, fold=f, seed=s) for v in values for s in seeds for f in range(folds)]
@@ -214,43 +214,38 @@ def test_a_failing_cell_records_its_error_and_the_others_go_on(tmp_path):
     # a rerun runs the failed cells again and reuses the rest
     again = run_cells(cells, arithmetic, 1.0, workers=0, out=tmp_path / "s.h5")
     assert (again.reused, again.ran, again.failed) == (4, 2, 2)
+    # a metric that is not a number (a diverged training) fails its cell, and the file stays readable
+    nan = run_cells([Cell(params={}, fold=f, seed=0) for f in range(2)], diverges, None, workers=0, out=tmp_path / "n.h5")
+    assert [r.error for r in nan.rows] == ["rollout is nan (not a finite number: did the training diverge?)", ""]
+    assert [r.metrics for r in read_sweep(tmp_path / "n.h5").rows] == [{"observe:10": 2.0}, {"rollout": 1.0, "observe:10": 2.0}]
 
 
 def test_kill_9_of_a_worker_loses_only_that_cells_progress(tmp_path):
-    """A worker killed with SIGKILL mid-cell: that cell runs once more; the other worker's cells are untouched."""
+    """A worker killed with SIGKILL mid-cell: that cell runs once more, in a fresh worker, and the other cells
+    are untouched; a cell whose worker dies every time is an error after its second attempt, and the rest go on."""
     path = tmp_path / "s.h5"
     found: list[int] = []
 
     def kill_when_started() -> None:
         marker = tmp_path / "fold1.pid"
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not marker.exists():
+        while time.monotonic() < deadline and not (marker.exists() and marker.read_text().endswith("\n")):
             time.sleep(0.01)
-        text = marker.read_text()
-        while not text.endswith("\n"):  # written in full
-            time.sleep(0.01)
-            text = marker.read_text()
-        found.append(int(text))
+        found.append(int(marker.read_text()))
         os.kill(found[0], signal.SIGKILL)
 
     killer = threading.Thread(target=kill_when_started, daemon=True)
     killer.start()
     cells = [Cell(params={}, fold=f, seed=0) for f in range(5)]
-    result = run_cells(cells, killed_once, str(tmp_path), workers=2, out=path)
+    result = run_cells(cells, killed_once, (str(tmp_path), True), workers=2, out=path)
     killer.join(10)
     assert found, "the worker of fold 1 never started"
-    assert [r.ok for r in result.rows] == [True] * 5
-    assert [r.attempts for r in result.rows] == [1, 2, 1, 1, 1]
-    assert [r.metrics["m"] for r in result.rows] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert [r.ok for r in result.rows] == [True, True, True, False, True]
+    assert [r.attempts for r in result.rows] == [1, 2, 1, ATTEMPTS, 1]
+    assert [r.metrics.get("m") for r in result.rows] == [0.0, 1.0, 2.0, None, 4.0]
+    assert result.rows[3].error == "its worker was killed (SIGKILL) twice"
     assert int((tmp_path / "fold1.pid").read_text()) != found[0]  # the retry ran in a fresh worker
-    assert len(read_sweep(path).rows) == 5
-
-
-def test_a_cell_whose_worker_dies_twice_is_an_error_and_the_sweep_goes_on(tmp_path):
-    cells = [Cell(params={}, fold=f, seed=0) for f in range(4)]
-    result = run_cells(cells, kills_itself, None, workers=2)
-    assert [r.ok for r in result.rows] == [True, False, True, True]
-    assert result.rows[1].error == "its worker was killed (SIGKILL) twice" and result.rows[1].attempts == ATTEMPTS
+    assert sorted(read_sweep(path).rows, key=lambda r: r.fold) == list(result.rows)  # every row in the file, as returned
 
 
 def test_work_that_cannot_reach_the_workers_is_one_error():

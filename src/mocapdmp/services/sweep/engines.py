@@ -24,6 +24,7 @@ listens on the loopback interface only, and stops it at the end; with
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import pickle
 import signal
@@ -72,6 +73,10 @@ def run_one(work: Work, shared: Any, cell: Any) -> tuple[dict[str, float], str, 
         error = ""
     except Exception as exc:  # noqa: BLE001 - a failing cell records its error and the rest go on
         metrics, error = {}, error_text(exc)
+    bad = [k for k, v in metrics.items() if not math.isfinite(v)]
+    if bad:  # a diverged training: the cell failed (its finite metrics are kept)
+        error = f"{bad[0]} is {metrics[bad[0]]} (not a finite number: did the training diverge?)"
+        metrics = {k: v for k, v in metrics.items() if k not in bad}
     return metrics, error, time.perf_counter() - t0
 
 
