@@ -66,7 +66,7 @@ def test_the_ray_engine_gives_the_figures_of_the_local_one_and_retries_a_killed_
         killer = threading.Thread(target=kill_when_started, args=(tmp_path, found), daemon=True)
         killer.start()
         cells = [Cell(params={}, fold=f, seed=0) for f in range(4)]
-        result = run_cells(cells, killed_once, str(tmp_path), engine="ray", out=tmp_path / "killed.h5")
+        result = run_cells(cells, killed_once, (str(tmp_path), False), engine="ray", out=tmp_path / "killed.h5")
         killer.join(10)
         assert found and [r.ok for r in result.rows] == [True] * 4
         assert [r.attempts for r in result.rows] == [1, 2, 1, 1]
