@@ -133,21 +133,21 @@ def main() -> None:
         worst = max(worst, float(rel.max()))
         same = int((v == base).sum())
         load = r["load"]
-        rows.append([r["name"], r["engine"], f"{r['seconds']:.1f}", f"{r['seconds'] / runs[0]['seconds']:.2f}",  # type: ignore[operator]
+        rows.append([f"{len(rows) + 1}. {r['name']}", r["engine"], f"{r['seconds']:.1f}", f"{r['seconds'] / runs[0]['seconds']:.2f}",  # type: ignore[operator]
                      f"{rel.max():.1e}", f"{same}/{v.size}", f"{load[0]:.1f} / {load[1]:.1f}"])  # type: ignore[index]  # fmt: skip
     two, rerun, one_thread = runs[1], runs[2], runs[3]
     speed = float(two["seconds"]) / float(runs[0]["seconds"])  # type: ignore[arg-type]
     reuse = float(rerun["seconds"]) / float(two["seconds"])  # type: ignore[arg-type]
     cores = default_threads(1)
     groups: dict[bytes, list[str]] = {}
-    for r in runs:
-        groups.setdefault(np.asarray(r["values"]).tobytes(), []).append(str(r["name"]))
+    for i, r in enumerate(runs, 1):
+        groups.setdefault(np.asarray(r["values"]).tobytes(), []).append(str(i))
     if len(groups) == 1:
         why = "bit for bit the same whichever engine and number of workers"
     else:
         same_as_two = np.array_equal(one_thread["values"], two["values"])  # type: ignore[arg-type]
-        why = (f"not bit for bit the same: {len(groups)} sets of bit-identical figures (" +
-               "; ".join(", ".join(g) for g in groups.values()) + f"); 1 worker runs with its share of the cores, "
+        why = (f"not bit for bit the same: {len(groups)} sets of runs with bit-identical figures (runs " +
+               "; runs ".join(", ".join(g) for g in groups.values()) + f"); 1 worker runs with its share of the cores, "
                f"{cores} threads, 2 workers and Ray's one-CPU tasks with 1 each; " +
                ("held to 1 thread, 1 worker gives the 2-worker figures bit for bit: the thread count (the order in "
                 "which multi-threaded BLAS adds its products up) is the whole difference" if same_as_two else
