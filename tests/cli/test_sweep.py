@@ -11,6 +11,7 @@ processes, tests/services/test_sweep_ray.py on the Ray engine.
 from __future__ import annotations
 
 import json
+import socket
 import subprocess
 import sys
 
@@ -64,6 +65,13 @@ def test_bad_options_are_one_line_and_change_nothing(data, tmp_path):
     assert r.exit_code == 2 and "dmp.basis" in r.stderr  # a usage error that lists the valid keys
     r = run("sweep", data, "--folds", "3", "--address", "auto", "--out", out)
     assert r.exit_code == 2 and "--engine ray" in r.stderr
+    r = run("sweep", data, "--folds", "3", "--engine", "ray", "--address", "nonsense", "--out", out)
+    assert r.exit_code == 2 and "HOST:PORT" in r.stderr
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    r = run("sweep", data, "--folds", "3", "--engine", "ray", "--address", f"127.0.0.1:{port}", "--out", out)
+    assert r.exit_code == 1 and "no Ray cluster answers there" in r.stderr  # at once: Ray itself would wait minutes
     r = run("sweep", data, "--folds", "7", "--out", out)
     assert r.exit_code == 1 and "holds out no trial" in r.stderr and r.stderr.count("\n") == 1
     r = run("sweep", data, "--folds", "3", "--out", data)  # a dataset file is no sweep file: never overwritten

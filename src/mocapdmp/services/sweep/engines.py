@@ -321,6 +321,8 @@ def connect(address: str | None, cpus: int):  # type: ignore[no-untyped-def]
     """``(ray, started)``: the cluster at ``address`` (or one already joined), or a local one started here."""
     import logging
 
+    if address is not None:
+        check_reachable(address)
     ray = import_ray(local=address is None)
     if ray.is_initialized():
         return ray, False
@@ -331,6 +333,27 @@ def connect(address: str | None, cpus: int):  # type: ignore[no-untyped-def]
     except (ConnectionError, ValueError, RuntimeError) as exc:
         raise ConfigError(f"--address {address}: cannot join a Ray cluster there ({' '.join(str(exc).split())[:200]})") from None
     return ray, True
+
+
+def host_port(address: str) -> tuple[str, int] | None:
+    """``HOST:PORT`` to ``(host, port)``; None for ``auto`` and ``ray://`` addresses; an error for anything else."""
+    if address == "auto" or "://" in address:
+        return None
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ConfigError(f"--address {address!r}: expected auto or HOST:PORT (a Ray cluster's head, e.g. 10.0.0.5:6379)")
+    return host.strip("[]"), int(port)
+
+
+def check_reachable(address: str, timeout: float = 5.0) -> None:
+    """Refuse a ``HOST:PORT`` where nothing answers at once (Ray itself would wait minutes for it)."""
+    where = host_port(address)
+    if where is None:
+        return  # Ray finds (or refuses) these itself, quickly
+    try:
+        socket.create_connection(where, timeout=timeout).close()
+    except OSError as exc:
+        raise ConfigError(f"--address {address}: no Ray cluster answers there ({exc.strerror or exc})") from None
 
 
 def _crashed(ray: Any, exc: BaseException) -> bool:
@@ -348,6 +371,8 @@ class RayEngine:
     def __init__(self, address: str | None = None, workers: int = 1) -> None:
         if workers < 1:
             raise ConfigError(f"--workers must be at least 1 with --engine ray, got {workers}")
+        if address is not None:
+            host_port(address)
         self.address = address
         self.workers = workers
 
