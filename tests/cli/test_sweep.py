@@ -54,6 +54,8 @@ def test_sweep_runs_every_cell_and_a_rerun_reuses_them(data, tmp_path):
     info = run("info", out, "--json")
     assert info.exit_code == 0 and json.loads(info.stdout)["cells"] == cells
     assert metrics(cells).shape == (6, 2) and np.isfinite(metrics(cells)).all()
+    # the bound on training steps travels in the cells (and the protocol), not only in this environment
+    assert read_sweep(out).protocol["fixed_settings"]["steps"] == 5
     plot = run("plot", "sweep", out, "--out", tmp_path / "sweep.png")
     assert plot.exit_code == 0, plot.stderr
     assert (tmp_path / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -178,6 +178,11 @@ def plan_sweep(
     measured = parse_metrics(metrics)
     seed_list = parse_seeds(seeds)
     base = base_config(overrides)
+    from ..models import max_steps
+
+    cap = max_steps()
+    if cap is not None and base.steps > cap:  # the cells carry the bound: a cluster's workers need not share this environment
+        base = base.replace(steps=cap)
     clash = sorted(set(swept) & {s.split("=", 1)[0].strip() for s in overrides})
     if clash:
         raise ConfigError(f"{clash[0]} is both swept (--grid) and fixed (--set)")
