@@ -9,6 +9,8 @@ into a sweep file of its own and timed whole (worker start-up included):
 1. the local engine, 1 worker (its share of the cores: every core);
 2. the local engine, 2 workers (one core each);
 3. a rerun of 2 into its own file: every cell reused;
+   (runs 1 and 2 are timed ``--repeats`` times, in turn, the fastest of each kept; their figures must repeat bit
+   for bit);
 4. the local engine, 1 worker held to 1 thread (the threads of run 2's
    workers: it tells whether a difference between 1 and 2 comes from the
    thread count);
@@ -105,6 +107,9 @@ def timed(name: str, data: Path, out: Path, steps: int, **engine: object) -> dic
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--steps", type=int, default=500, help="training steps per cell (default 500)")
+    parser.add_argument("--repeats", type=int, default=2,
+                        help="time the 1- and 2-worker runs this many times each, in turn, and keep the fastest of each "
+                        "(default 2: a shared machine's load comes and goes)")  # fmt: skip
     parser.add_argument("--no-ray", action="store_true", help="leave the Ray engine out")
     parser.add_argument("--no-write", action="store_true", help="print the section, do not write docs/benchmarks.md")
     args = parser.parse_args()
@@ -120,6 +125,10 @@ def main() -> None:
             timed("local, 1 worker, 1 thread", data, folder / "one-thread.h5", args.steps, workers=1, threads=1),
         ]
         ratios.append(control())
+        extra = []
+        for rep in range(1, args.repeats):  # more timings of runs 1 and 2, in turn
+            extra.append(timed(f"local, 1 worker (again, {rep + 1})", data, folder / f"one-{rep}.h5", args.steps, workers=1))
+            extra.append(timed(f"local, 2 workers (again, {rep + 1})", data, folder / f"two-{rep}.h5", args.steps, workers=2))
         if not args.no_ray:
             runs.append(timed("Ray, a local cluster of 2 CPUs", data, folder / "ray.h5", args.steps, engine="ray", workers=2))
     base = runs[0]["values"]
@@ -136,7 +145,11 @@ def main() -> None:
         rows.append([f"{len(rows) + 1}. {r['name']}", r["engine"], f"{r['seconds']:.1f}", f"{r['seconds'] / runs[0]['seconds']:.2f}",  # type: ignore[operator]
                      f"{rel.max():.1e}", f"{same}/{v.size}", f"{load[0]:.1f} / {load[1]:.1f}"])  # type: ignore[index]  # fmt: skip
     two, rerun, one_thread = runs[1], runs[2], runs[3]
-    speed = float(two["seconds"]) / float(runs[0]["seconds"])  # type: ignore[arg-type]
+    ones = [float(runs[0]["seconds"])] + [float(r["seconds"]) for r in extra[0::2]]  # type: ignore[arg-type]
+    twos = [float(two["seconds"])] + [float(r["seconds"]) for r in extra[1::2]]  # type: ignore[arg-type]
+    for r in extra:
+        assert np.array_equal(r["values"], (base if "1 worker" in str(r["name"]) else two["values"]))  # type: ignore[arg-type]
+    speed = min(twos) / min(ones)
     reuse = float(rerun["seconds"]) / float(two["seconds"])  # type: ignore[arg-type]
     cores = default_threads(1)
     groups: dict[bytes, list[str]] = {}
@@ -154,8 +167,9 @@ def main() -> None:
                 "held to 1 thread, 1 worker still differs from 2 workers: the thread count is not the whole difference"))
     verdict = (
         f"Same cells, same figures: largest relative difference {worst:.1e} ({'met' if worst <= 5e-3 else 'NOT met'}: "
-        f"<= 0.5%), {why}. 2 workers on 2 cores: {speed:.2f} x the time of 1 ({'met' if speed <= 0.75 else 'NOT met'}: "
-        f"<= 0.75). Rerun into the same file: {reuse:.3f} x ({'met' if reuse <= 0.2 else 'NOT met'}: <= 0.2), every cell "
+        f"<= 0.5%), {why}. 2 workers on 2 cores: {speed:.2f} x the time of 1, the fastest of {len(twos)} runs each "
+        f"({', '.join(f'{t:.1f}' for t in twos)} s against {', '.join(f'{t:.1f}' for t in ones)} s, run in turn; "
+        f"{'met' if speed <= 0.75 else 'NOT met'}: <= 0.75). Rerun into the same file: {reuse:.3f} x ({'met' if reuse <= 0.2 else 'NOT met'}: <= 0.2), every cell "
         f"reused ({rerun['reused']} of {len(base)})."
     )
     verdict += (f" Control (the machine's own): two CPU-bound processes at once took {ratios[0]:.2f} and "
