@@ -35,6 +35,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -969,6 +970,7 @@ def run(
     are those the first run drew in ``out``).
     """
     t_start = time.perf_counter()
+    load0 = os.getloadavg()[0]
     out.mkdir(parents=True, exist_ok=True)
     r = Run(settings, out, quick)
     cells = [Cell(params={"group": g}, fold=0, seed=seed) for g in GROUPS for seed in settings.seeds]
@@ -998,7 +1000,8 @@ def run(
         "# Reproducing the research on real data",
         "",
         f"Written by `benchmarks/reproduce.py{' --quick' if quick else ''}` on {today()}, {machine()}; "
-        f"torch threads {torch.get_num_threads()}; whole run {time.perf_counter() - t_start:.0f} s; {r.seeds_text}; "
+        f"torch threads {torch.get_num_threads()}; whole run {time.perf_counter() - t_start:.0f} s ({result.engine}; load average "
+        f"{load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end: training times depend on it); {r.seeds_text}; "
         f"{settings.steps} training steps per "
         f"model; {models} models trained. CMU subject 35 from `../shared/data/cmu35` (35_01 at "
         f"{r.walk.fps:g} fps, the other trials at 30 fps); latent 5, 40 bases, the research's 60,42,25,5 network "
