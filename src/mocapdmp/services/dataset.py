@@ -14,6 +14,7 @@ from ..core.motion import Motion
 from ..core.naming import describe_groups, resolve_groups
 from ..core.skeleton import Skeleton, body_root
 from .notes import input_notes
+from ..io.sweep import is_sweep_file  # noqa: F401 - info tells a sweep file from a dataset or checkpoint
 from ..io import CHECKPOINT_FORMAT, add_motions, read_amc, read_asf, read_bvh, read_checkpoint, read_dataset, read_file_info, write_amc
 from ..io.amc import format_amc
 from ..io.asf import asf_bytes
