@@ -62,3 +62,23 @@ def test_a_slowed_trial_given_its_length_is_rolled_out_at_its_tempo(model, cmu35
     free = reproduce(model, slow)  # without the length: the movement's own tempo
     assert cadence(model, model.map.complete(free.modelled, model.movement("walk").fill, name="f", fps=30)) == \
         pytest.approx(1 / model.movement("walk").dmp.period_, rel=0.05)
+
+
+def test_the_commands_take_a_tempo(model, cmu35, tmp_path):
+    import json
+
+    from ..cli.helpers import run
+
+    path = save_model(model, tmp_path / "m.h5")
+    out = tmp_path / "slow.amc"
+    r = run("generate", path, "--movement", "walk", "--tempo", 0.8, "--cycles", 3, "--out", out, "--json")
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["frames"] > 3 * model.movement("walk").dmp.period_ / 0.8 * 30 - 2
+    bad = run("generate", path, "--movement", "walk", "--tempo", 0, "--out", tmp_path / "x.amc")
+    assert bad.exit_code == 2 and not (tmp_path / "x.amc").exists()
+    amc = cmu35 / "30fps" / "35_08.amc"
+    e = run("evaluate", path, amc, "--asf", cmu35 / "35.asf", "--fps", 30, "--label", "walk", "--tempo-from", "length",
+            "--json")  # fmt: skip
+    assert e.exit_code == 0, e.stderr
+    assert np.isfinite(json.loads(e.stdout)["mean_rmse_deg"])
+    assert run("evaluate", path, amc, "--asf", cmu35 / "35.asf", "--fps", 30, "--tempo-from", "pace").exit_code == 2

@@ -132,6 +132,11 @@ def evaluate_cmd(
         int, typer.Option("--observe", min=0, metavar="N", help="Give the model the first N frames (motion prediction); "
                           "score frames N to the end.")
     ] = 0,
+    tempo_from: Annotated[
+        str, typer.Option("--tempo-from", help="Where a rhythmic rollout's tempo comes from: the movement's own, or "
+                          "each motion's length (as if the trial's duration were known).", metavar="movement|length",
+                          callback=one_of("movement", "length"))
+    ] = "movement",
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
     physics: Annotated[
         bool, typer.Option("--physics", help="Also measure feet and floor: penetration, float, foot skating and root "
@@ -152,7 +157,7 @@ def evaluate_cmd(
     model = load_model(model_path)
     read: list[str] = []
     motions = load_motions(inputs, asf=asf, fps=fps, label=label, motions=split_names(motion), notes=read)
-    result = evaluate(model, motions, goal=goal, observe=observe, physics=physics, dynamics=dynamics)
+    result = evaluate(model, motions, goal=goal, observe=observe, physics=physics, dynamics=dynamics, tempo_from=tempo_from)
     if json_out:
         print_json(result.to_json())
         return
@@ -218,6 +223,10 @@ def generate_cmd(
         Optional[float], typer.Option("--cycles", help="Number of cycles (> 0; rhythmic models).", metavar="N",
                                       callback=above(0))
     ] = None,
+    tempo: Annotated[
+        Optional[float], typer.Option("--tempo", help="Cadence relative to the movement's (> 0; rhythmic models): 0.8 is "
+                                      "a slower walk, with the shape of one.", metavar="FACTOR", callback=above(0))
+    ] = None,
     start_from: Annotated[
         Optional[str], typer.Option("--start-from", help="Start from another movement's state (LABEL) or a motion's "
                                     "first frames (MOTION: a file or DATA.h5:MOTION).", metavar="LABEL|MOTION")
@@ -250,7 +259,8 @@ def generate_cmd(
     from ..services import generate_to_file, load_model
 
     if sample is not None:
-        given = [o for o, v in (("--tau", tau), ("--start-from", start_from), ("--goal-from", goal_from), ("--goal", goal)) if v]
+        given = [o for o, v in (("--tau", tau), ("--tempo", tempo), ("--start-from", start_from), ("--goal-from", goal_from),
+                                ("--goal", goal)) if v]  # fmt: skip
         if given:
             raise typer.BadParameter(f"--sample draws whole variants: it takes no {given[0]}")
         from ..services.sampling import sample_to_files
@@ -268,7 +278,7 @@ def generate_cmd(
     on = contacts_on(contacts)
     model = load_model(model_path)
     result = generate_to_file(
-        model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, start_from=start_from,
+        model, out_path, label=movement, frames=frames, tau=tau, cycles=cycles, tempo=tempo, start_from=start_from,
         goal_from=goal_from, goal=parse_goal(goal), name=name, asf=asf, fps=fps, contacts=on, dynamics=json_out,
         force=force,
     )  # fmt: skip

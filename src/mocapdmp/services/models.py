@@ -252,7 +252,7 @@ def per_channel_rmse(truth: np.ndarray, generated: np.ndarray) -> np.ndarray:
 
 def evaluate(
     model: Model, motions: Sequence[Motion], *, goal: str = "stored", observe: int = 0, physics: bool = False,
-    dynamics: bool = False,
+    dynamics: bool = False, tempo_from: str = "movement",
 ) -> Evaluation:
     """Rollout RMSE per channel (degrees) for each motion, the mean over channels and the max.
 
@@ -265,6 +265,8 @@ def evaluate(
     and root speed beside those of the model's free rollout of it, raw and corrected
     (:func:`rollout_physics`; needs a model that knows its floor). With ``dynamics``, the
     same for the inverse dynamics (:func:`mocapdmp.services.dynamics.rollout_dynamics`).
+    ``tempo_from="length"`` gives each rollout its motion's length, the tempo it
+    implies (:func:`mocapdmp.models.evaluation.reproduce`).
     """
     if not motions:
         raise ConfigError("no motions to evaluate")
@@ -273,7 +275,7 @@ def evaluate(
     scores = []
     notes: list[str] = []
     for m in motions:
-        rep = reproduce(model, m, goal=goal, observe=observe)
+        rep = reproduce(model, m, goal=goal, observe=observe, tempo_from=tempo_from)
         notes.extend(rep.notes)
         k = rep.observed
         rmse = per_channel_rmse(to_degrees(rep.truth[k:], model), to_degrees(rep.generated[k:], model))
@@ -387,6 +389,7 @@ def generate_to_file(
     frames: int | None = None,
     tau: float | None = None,
     cycles: float | None = None,
+    tempo: float | None = None,
     start_from: str | None = None,
     goal_from: str | None = None,
     goal: dict[str, float] | None = None,
@@ -401,6 +404,9 @@ def generate_to_file(
 
     Parameters
     ----------
+    tempo
+        A rhythmic movement's cadence relative to its own, with the shape of that tempo
+        (:func:`mocapdmp.models.generation.generate`).
     start_from
         Start from another movement's stored state (a label) or a motion's first frames.
     goal_from, goal
@@ -422,7 +428,7 @@ def generate_to_file(
     if pose:
         solution = solve_goal(model, mv.label, pose)
     draft = generate(
-        model, mv.label, frames=frames, tau=tau, cycles=cycles, start=start,
+        model, mv.label, frames=frames, tau=tau, cycles=cycles, tempo=tempo, start=start,
         goal=None if solution is None else solution.goal, name=name, travel_start=travel, steps=default_steps(contacts),
     )  # fmt: skip
     report = physics_report(model, draft)
