@@ -69,14 +69,23 @@ def warped(motion, w: float):  # type: ignore[no-untyped-def]
     return motion.replace(values=resample_values(motion.values, n), name=f"{motion.name}x{w:g}")
 
 
-def promp_prediction(train_values: list[np.ndarray], truth: np.ndarray, k: int) -> np.ndarray:
-    """movement_primitives' ProMP on time-normalised demonstrations, conditioned on the first k frames of ``truth``."""
+_PROMPS: dict[tuple[int, str], object] = {}
+
+
+def promp_prediction(train_values: list[np.ndarray], truth: np.ndarray, k: int, key: tuple[int, str]) -> np.ndarray:
+    """movement_primitives' ProMP on time-normalised demonstrations, conditioned on the first k frames of ``truth``.
+
+    One ProMP per fold and label (``key``), fitted on the first call.
+    """
     from movement_primitives.promp import ProMP
 
     C = truth.shape[1]
-    promp = ProMP(n_dims=C, n_weights_per_dim=20)
-    Ts = [np.linspace(0.0, 1.0, len(v)) for v in train_values]
-    promp.imitate(Ts, train_values)
+    promp = _PROMPS.get(key)
+    if promp is None:
+        promp = ProMP(n_dims=C, n_weights_per_dim=20)
+        Ts = [np.linspace(0.0, 1.0, len(v)) for v in train_values]
+        promp.imitate(Ts, train_values)
+        _PROMPS[key] = promp
     T = truth.shape[0]
     t = np.linspace(0.0, 1.0, T)
     cond = promp
@@ -100,7 +109,7 @@ def score(model, train_motions, test, *, rows: list, label: str, warp: float, pe
         base = rmse(floor[OBSERVE:, rot], truth[OBSERVE:, rot])
         row["observe"] = rmse(rep_obs.generated[OBSERVE:, rot], truth[OBSERVE:, rot]) / base
         if peer:
-            pred = promp_prediction([v[:, rot] for v in raw], truth[:, rot], OBSERVE)
+            pred = promp_prediction([v[:, rot] for v in raw], truth[:, rot], OBSERVE, (id(train_motions), label))
             row["promp"] = rmse(pred[OBSERVE:], truth[OBSERVE:, rot]) / base
     rows.append(row)
 
