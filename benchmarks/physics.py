@@ -13,9 +13,9 @@ Outputs, through the services the commands call, written and read back:
 ``generate --movement walk|run`` at its own length and with ``--frames 150``
 (120 fps: 150 and 600 frames), and on CMU 30 fps ``interpolate --from walk
 --to run --center 75 --frames 150``; each with ``--contacts off`` (raw) and
-with the default (today: the post-process of ``models/ground.py``). Checks:
-issue 22's "Done when" thresholds. The centre-of-mass residual is computed
-by ``core/com.py`` (another branch): its column is here, empty until then.
+with the default (the latent-space constraints of ``models/constraints.py``).
+Checks: issue 22's "Done when" thresholds, the centre-of-mass residual
+(``core/com.py``) among them.
 
     python benchmarks/physics.py [--steps 3000] [--threads N] [--no-write]
 
@@ -271,9 +271,10 @@ def main() -> None:
         f"them (CMU: the ASF limits; Bandai: the training range plus {BVH_LIMIT_MARGIN:g} degrees each side; the "
         "root chain is not judged). *Step ratio*: the worst channel's largest change between two frames over the "
         f"training trials' largest plus {STEP_TOLERANCE:g} degree (compared per training frame). *COM residual*: "
-        "issue 22's centre-of-mass force residual, computed by `core/com.py` on another branch; its column waits "
-        "for it. *Raw* is `--contacts off`, *default* what the commands write by default (today: the joint-space "
-        "post-process of `models/ground.py`). Each output is written by the command's service and read back.",
+        "issue 22's centre-of-mass force residual (`core/com.py`: de Leva's masses, the floor's friction cone "
+        "where a foot point is within 40 mm of its rest height), mean over the frames, in body weights. *Raw* is "
+        "`--contacts off`, *default* what the commands write by default (the constraints solved in latent space, "
+        "`models/constraints.py`). Each output is written by the command's service and read back.",
         f"**CMU subject 35, 30 fps**: a default `train` on walks 35_01-06 and runs 35_17, 35_19-23.",
         table(HEADER, cmu30.rows),
         "**CMU 35_01 at 120 fps** (the only trial at that rate, a walk), a default `train` on it alone:",
