@@ -13,6 +13,7 @@ import typer
 
 from .. import __version__
 from . import _common
+from ..core.errors import ConfigError
 from ._common import command, error_line, fps_number, interrupted_message, print_json, say, unexpected_message
 
 app = typer.Typer(
@@ -83,13 +84,13 @@ def import_amc_cmd(
 ) -> None:
     """Import AMC motion files into a dataset file."""
     from ..services import import_amc
-    from ..services.inputs import check_amc_files, stored_notes
+    from ..services.inputs import check_amc_files
 
     check_amc_files(files)
     result = import_amc(files, asf=asf, fps=fps, out=out_path, label=label, names=name or None, force=force)
     for n, frames in zip(result.names, result.frames):
         say(f"imported {n}: {frames} frames at {result.fps:g} fps")
-    show_notes(stored_notes(result.path, result.names, unlabelled=label is None))
+    show_notes(result.notes)
     say(f"wrote {result.path}")
 
 
@@ -136,9 +137,8 @@ def import_bvh_cmd(
     rates = result.fps if isinstance(result.fps, tuple) else (result.fps,) * len(result.names)
     for n, frames, rate in zip(result.names, result.frames, rates):
         say(f"imported {n}: {frames} frames at {rate:g} fps")
-    from ..services.inputs import stored_notes
 
-    show_notes(stored_notes(result.path, result.names, unlabelled=label is None))
+    show_notes(result.notes)
     say(f"wrote {result.path}")
 
 
@@ -151,12 +151,23 @@ def info_cmd(
         bool, typer.Option("--config", help="Print a checkpoint's training configuration as TOML (a train --config file).")
     ] = False,
 ) -> None:
-    """Show the motions, frames, fps, labels and channels of a file, its skeleton and how the groups resolve on it."""
+    """Show the motions, frames, fps, labels and channels of a file, its skeleton and how the groups resolve on it.
+
+    For a sweep file (mocapdmp sweep): its cells, and the best setting of each metric.
+    """
     from rich.table import Table
 
     from ..services import dataset_info
+    from ..services.dataset import is_sweep_file
     from ._common import out
 
+    if is_sweep_file(file):
+        if config:
+            raise ConfigError(f"{file}: a sweep file holds no training configuration (--config is for checkpoints)")
+        from .sweep_view import show_sweep_file
+
+        show_sweep_file(file, json_out=json_out)
+        return
     if config:
         from ..services.models import training_config
 
@@ -257,6 +268,7 @@ COMMANDS = {
     "plot": "show_cmds",
     "render": "show_cmds",
     "train": "train_cmd",
+    "sweep": "sweep_cmd",
 }
 
 
