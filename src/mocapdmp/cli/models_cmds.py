@@ -25,8 +25,8 @@ FpsInOption = Annotated[Optional[float], typer.Option("--fps", parser=fps_number
 
 ContactsOption = Annotated[
     str,
-    typer.Option("--contacts", help="on: keep the feet on the floor (no frame below it, planted feet locked by leg IK); "
-                 "off: the model's output as it is.", metavar="on|off"),
+    typer.Option("--contacts", help="on: solve the motion in the model's latent space with the floor, the feet and the "
+                 "joint limits as constraints; off: the model's output as it is.", metavar="on|off"),
 ]  # fmt: skip
 
 
@@ -435,8 +435,9 @@ def reconstruct_cmd(
     fps: FpsInOption = None,
     contacts: Annotated[
         Optional[str],
-        typer.Option("--contacts", help="on (default): keep the feet on the floor (no frame below it, planted feet locked "
-                     "by leg IK); off: the model's output as it is (always, with --online).", metavar="on|off"),
+        typer.Option("--contacts", help="on (default): solve the filled values in the model's latent space with the floor "
+                     "and the joint limits as constraints; off: the model's output as it is (always, with --online).",
+                     metavar="on|off"),
     ] = None,
     online: Annotated[
         bool, typer.Option("--online", help="Fill frame by frame, each output frame from the input frames up to it (the "
@@ -447,7 +448,7 @@ def reconstruct_cmd(
 ) -> None:
     """Fill missing joints and gaps (NaN values) of a motion; report the error where the truth is known.
 
-    With --contacts on a filled leg keeps its foot on the floor (IK on the filled channels only; observed values are never changed).
+    With --contacts on the filled values are solved again with the floor and the joint limits as constraints (observed values are never changed).
     """
     from ..services import load_model, load_motion
     from ..services.reconstruct import reconstruct_to_file

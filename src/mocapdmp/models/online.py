@@ -460,6 +460,72 @@ class PeriodicResidual:
         return self.coef
 
 
+class MovementDynamics:
+    """A movement's DMP as a filter's dynamics: its template (limit cycle or rollout) and its input at a position.
+
+    A position is in cycles (rhythmic) or in the fraction of the movement done (discrete).
+    """
+
+    def __init__(self, model: Model, dmp: RhythmicDMP | DiscreteDMP, samples: int = TEMPLATE_SAMPLES) -> None:
+        self.dmp = dmp
+        self.periodic = isinstance(dmp, RhythmicDMP)
+        if isinstance(dmp, RhythmicDMP):
+            latent, latent_vel = dmp.limit_cycle(samples)
+            self.duration = dmp.period_
+            self.goal = np.asarray(dmp.anchor_, dtype=np.float64)
+        else:
+            path = dmp.rollout()
+            self.duration = (path.shape[0] - 1) * dmp.dt_
+            u, grid = np.linspace(0.0, 1.0, path.shape[0]), np.linspace(0.0, 1.0, samples)
+            latent = np.stack([np.interp(grid, u, path[:, k]) for k in range(path.shape[1])], axis=1)
+            latent_vel = np.gradient(latent, self.duration / (samples - 1), axis=0)
+            self.goal = np.asarray(dmp.goal_, dtype=np.float64)
+        self.template_z, self.template_zd = latent, latent_vel
+        self.decoded = model.decode(latent)
+        self.abg = dmp.alpha * dmp.beta_ * self.goal
+
+    def system_tau(self, rate: float) -> float:
+        """The transformation system's tau at a rate (cycles per second)."""
+        return 1.0 / (2.0 * math.pi * rate) if self.periodic else 1.0 / (self.duration * rate)
+
+    def dmp_phase(self, cycles: float) -> float:
+        """The DMP's own phase at a position: ``phi`` (radians) or the canonical ``s``."""
+        if self.periodic:
+            return 2.0 * math.pi * cycles
+        return math.exp(-self.dmp.alpha_s * self.duration * min(max(cycles, 0.0), 1.0))  # type: ignore[union-attr]
+
+    def input(self, cycles: float, start: np.ndarray) -> np.ndarray:
+        """The system's input ``v = alpha beta g + f`` at a position (the DMP's forcing term, one phase)."""
+        dmp = self.dmp
+        if isinstance(dmp, RhythmicDMP):  # von Mises bases, as RhythmicDMP.forcing, for one phase
+            psi = np.exp(dmp.h_ * (np.cos(2.0 * math.pi * cycles - dmp.centres_) - 1.0))
+            return self.abg + (psi @ dmp.weights_) / psi.sum()
+        return self.abg + dmp.forcing(np.array([self.dmp_phase(cycles)]), goal=self.goal, y0=start)[0]
+
+
+def _channel_update(cov: np.ndarray, z: np.ndarray, vel: np.ndarray, y: np.ndarray, observed: np.ndarray, s2: float,
+                    z_enc: np.ndarray | None, a_info: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
+    """:meth:`LatentOnline._correct` when the decoder is the identity: each channel's scalar Kalman update.
+
+    Exact, as the Gauss-Newton step is. ``cov`` (3, K) holds each channel's
+    ``(zz, zd, dd)``. The frame measures ``z_c = y_c`` with variance ``s2``
+    where observed; the anchor measures ``z = z_enc`` with variance
+    ``1 / a_info`` after it. Returns the updated ``(cov, z, vel)``.
+    """
+    zz, zd, dd = cov
+    for target, variance, where in ((y, s2, observed), (z_enc, 1.0 / a_info if a_info > 0 else 0.0, None)):
+        if target is None:
+            continue
+        S = zz + variance
+        kz, kd = zz / S, zd / S
+        if where is not None:
+            kz, kd = np.where(where, kz, 0.0), np.where(where, kd, 0.0)
+        e = np.where(np.isfinite(target), target - z, 0.0)
+        z, vel = z + kz * e, vel + kd * e
+        zz, zd, dd = zz - kz * zz, zd - kz * zd, dd - kd * zd
+    return np.stack([zz, zd, dd]), z, vel
+
+
 class LatentOnline(OnlineMethod):
     """The ``latent`` method online: an iterated extended Kalman filter with the movement's DMP as dynamics.
 
@@ -491,26 +557,10 @@ class LatentOnline(OnlineMethod):
         if label is None and len(model.movements) > 1:
             raise ConfigError(f"method latent online follows one movement's DMP; the model knows {len(model.movements)} "
                               f"({', '.join(model.labels)}): give the movement (--label)")  # fmt: skip
-        mv = model.movement(label)
-        dmp = mv.dmp
-        self.dmp = dmp
-        self.periodic = isinstance(dmp, RhythmicDMP)
-        M = TEMPLATE_SAMPLES
-        if isinstance(dmp, RhythmicDMP):
-            latent, latent_vel = dmp.limit_cycle(M)
-            decoded = model.decode(latent)
-            self.duration = dmp.period_
-            self.goal = np.asarray(dmp.anchor_, dtype=np.float64)
-        else:
-            assert isinstance(dmp, DiscreteDMP)
-            path = dmp.rollout()
-            self.duration = (path.shape[0] - 1) * dmp.dt_
-            u, grid = np.linspace(0.0, 1.0, path.shape[0]), np.linspace(0.0, 1.0, M)
-            latent = np.stack([np.interp(grid, u, path[:, k]) for k in range(path.shape[1])], axis=1)
-            latent_vel = np.gradient(latent, self.duration / (M - 1), axis=0)
-            decoded = model.decode(latent)
-            self.goal = np.asarray(dmp.goal_, dtype=np.float64)
-        self.template_z, self.template_zd = latent, latent_vel
+        dyn = self.dynamics = MovementDynamics(model, model.movement(label).dmp)
+        self.dmp, self.periodic, self.duration, self.goal = dyn.dmp, dyn.periodic, dyn.duration, dyn.goal
+        latent, decoded = dyn.template_z, dyn.decoded
+        self.template_z, self.template_zd = latent, dyn.template_zd
         K = self.K = latent.shape[1]
         rate = 1.0 / self.duration
         self.tracker = PhaseTracker(decoded, angle_weights(model.channels, model.skeleton), rate, dt,
@@ -529,7 +579,6 @@ class LatentOnline(OnlineMethod):
         # one DMP per channel (the identity codec): every channel its own 2-state filter, the covariance kept per channel
         self.diagonal = isinstance(model.codec, IdentityCodec)
         self.ppca = None if model.reads_missing or model.training_frames is None else PPCA(model.require_training_frames())
-        self.abg = dmp.alpha * dmp.beta_ * self.goal
         self.solve_every = max(1, int(round(1.0 / (dt * RESIDUAL_SOLVES_PER_SECOND))))
         self.reset()
 
@@ -549,24 +598,6 @@ class LatentOnline(OnlineMethod):
         return self.tracker.estimate if self.started else None
 
     # --- pieces --------------------------------------------------------------------------------
-    def _system_tau(self, rate: float) -> float:
-        """The transformation system's tau at a rate (cycles per second)."""
-        return 1.0 / (2.0 * math.pi * rate) if self.periodic else 1.0 / (self.duration * rate)
-
-    def _dmp_phase(self, cycles: float) -> float:
-        """The DMP's own phase at a position: ``phi`` (radians) or the canonical ``s``."""
-        if self.periodic:
-            return 2.0 * math.pi * cycles
-        return math.exp(-self.dmp.alpha_s * self.duration * min(max(cycles, 0.0), 1.0))  # type: ignore[union-attr]
-
-    def _input(self, cycles: float) -> np.ndarray:
-        """The system's input ``v = alpha beta g + f`` at a position (the DMP's forcing term, one phase)."""
-        dmp = self.dmp
-        if isinstance(dmp, RhythmicDMP):  # von Mises bases, as RhythmicDMP.forcing, for one phase
-            psi = np.exp(dmp.h_ * (np.cos(2.0 * math.pi * cycles - dmp.centres_) - 1.0))
-            return self.abg + (psi @ dmp.weights_) / psi.sum()
-        return self.abg + dmp.forcing(np.array([self._dmp_phase(cycles)]), goal=self.goal, y0=self.start_z)[0]
-
     def _solve_residual(self) -> None:
         """The residual's coefficients from the frames so far (every :attr:`solve_every` frames)."""
         if self.residual is not None and self.count % self.solve_every == 0:
@@ -610,14 +641,14 @@ class LatentOnline(OnlineMethod):
         self.P = np.diag(np.r_[np.full(K, 0.1 * self.zvar), np.full(K, 0.1 * self.zvar * self.omega**2)])
         if self.diagonal:  # (zz, zd, dd) per channel
             self.cov = np.stack([np.full(K, 0.1 * self.zvar), np.zeros(K), np.full(K, 0.1 * self.zvar * self.omega**2)])
-        self.v = self._input(self.tracker.c)
+        self.v = self.dynamics.input(self.tracker.c, self.start_z)
         self.started = True
 
     def _predict(self) -> None:
         """The DMP's step to the tracker's new position at its rate; ``P`` grown."""
         tracker = self.tracker
-        tr = step_transition(self.dmp.alpha, self.dmp.beta_, self._system_tau(tracker.r), self.dt)
-        v1 = self._input(tracker.c)
+        tr = step_transition(self.dmp.alpha, self.dmp.beta_, self.dynamics.system_tau(tracker.r), self.dt)
+        v1 = self.dynamics.input(tracker.c, self.start_z)
         self.z, self.zd = step_state(self.z, self.zd, self.v, v1, tr)
         self.v = v1
         if self.diagonal:
@@ -647,7 +678,9 @@ class LatentOnline(OnlineMethod):
         # the offline method's balance: anchor / (K var(z)) per latent against 1 / (n_observed var) per channel
         a_info = anchor * float(observed.sum()) / (MEASUREMENT_VARIANCE * K * self.zvar) if z_enc is not None else 0.0
         if self.diagonal:
-            self._correct_channels(x - residual, observed, z_enc, a_info)
+            self.cov, self.z, self.zd = _channel_update(self.cov, self.z, self.zd, x - residual, observed, self.s2,
+                                                        z_enc, a_info)  # fmt: skip
+            self.decoded = self.z.copy()
             return
         zp, P = self.z, self.P
         Pz_inv = _solve(P[:K, :K], self.eye_K)
@@ -674,28 +707,6 @@ class LatentOnline(OnlineMethod):
         self.P = P - L @ (P[:K, :K] - S) @ L.T
         self.decoded = h + J @ (z - zl)
         self.z = z
-
-    def _correct_channels(self, y: np.ndarray, observed: np.ndarray, z_enc: np.ndarray | None, a_info: float) -> None:
-        """:meth:`_correct` when the decoder is the identity: each channel's scalar Kalman update (exact, as the Gauss-Newton step is).
-
-        The frame measures ``z_c = y_c`` with variance ``s2`` where observed; the
-        anchor measures ``z = z_enc`` with variance ``1 / a_info`` after it.
-        """
-        zz, zd, dd = self.cov
-        z, vel = self.z.copy(), self.zd.copy()
-        for target, variance, where in ((y, self.s2, observed), (z_enc, 1.0 / a_info if a_info > 0 else 0.0, None)):
-            if target is None:
-                continue
-            S = zz + variance
-            kz, kd = zz / S, zd / S
-            if where is not None:
-                kz, kd = np.where(where, kz, 0.0), np.where(where, kd, 0.0)
-            e = np.where(np.isfinite(target), target - z, 0.0)
-            z, vel = z + kz * e, vel + kd * e
-            zz, zd, dd = zz - kz * zz, zd - kz * zd, dd - kd * zd
-        self.cov = np.stack([zz, zd, dd])
-        self.z, self.zd = z, vel
-        self.decoded = z.copy()
 
     # --- the step --------------------------------------------------------------------------------
     def step(self, x: np.ndarray, observed: np.ndarray) -> np.ndarray:
@@ -739,7 +750,7 @@ class LatentOnline(OnlineMethod):
             est = self.tracker.estimate
             speed = self.tracker.nominal / est.rate  # the DMP's temporal scaling: slower above 1
             stepper = Stepper.start(self.dmp, y0=self.z, yd0=self.zd, tau=speed, dt=self.dt,
-                                    phase=self._dmp_phase(est.cycles), origin=self.start_z)  # fmt: skip
+                                    phase=self.dynamics.dmp_phase(est.cycles), origin=self.start_z)  # fmt: skip
             zs = stepper.run(n)
             cycles = est.cycles + est.rate * self.dt * np.arange(1, n + 1)
         out = np.array([self.jac(z, False)[0] for z in zs])  # the decoder as the filter evaluates it (float64)

@@ -49,10 +49,10 @@ from ..core.skeleton import is_rotation
 from ..models import Model
 from ..models.online import SkeletonTracker
 from ..models.reconstruction import DEFAULT_METHOD
-from .reconstruct import ReconstructResult, _check_channels, _declare, _score
+from .missing import ReconstructResult, check_channels, declare, score
 
 ON_BAD = ("skip", "stop")
-
+"""What :func:`stream_frames` does with a malformed line."""
 
 _CONTROLLER: Any = None
 
@@ -67,7 +67,6 @@ def one_blas_thread() -> Iterator[None]:
         _CONTROLLER = ThreadpoolController()
     with _CONTROLLER.limit(limits=1, user_api="blas"):
         yield
-"""What :func:`stream_frames` does with a malformed line."""
 
 
 def reconstruct_online(
@@ -90,8 +89,8 @@ def reconstruct_online(
     reports; forward kinematics of every frame).
     """
     name = DEFAULT_METHOD if method is None else method
-    _check_channels(model, motion)
-    (a, b), declared, observed = _declare(motion, missing, frames)
+    check_channels(model, motion)
+    (a, b), declared, observed = declare(motion, missing, frames)
     cols = [motion.channels.index(c) for c in declared]
     truth = motion.values[a:b][:, cols].copy()
     modelled = [motion.channels.index(c) for c in model.source_channels if c in motion.channels]
@@ -120,7 +119,7 @@ def reconstruct_online(
         done = motion.replace(values=out)
         measured = measured_json(model, done, done, [motion.label] if motion.label in model.movements else model.labels)
     units = {c: "deg" if is_rotation(c) else "length" for c in declared}
-    rmse, mean = _score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
+    rmse, mean = score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
     return ReconstructResult(
         motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
         frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
