@@ -41,6 +41,8 @@ import numpy as np
 
 from _report import CMU35, machine, table, today, update_section
 from mocapdmp.core import resample_values
+from mocapdmp.core.contacts import learn_ground
+from mocapdmp.core.measures import Baseline, measure
 from mocapdmp.core.skeleton import is_rotation
 from mocapdmp.io import read_amc, read_asf
 from mocapdmp.io.bvh import read_bvh
@@ -48,6 +50,7 @@ from mocapdmp.models import TrainConfig
 from mocapdmp.models.data import model_values
 from mocapdmp.models.evaluation import reproduce
 from mocapdmp.services import train
+from mocapdmp.services.models import generate_to_file
 
 WALKS = [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 28, 30, 31, 32, 33, 34]
 RUNS = [17, 19, 20, 21, 22, 23, 24, 25, 26]
@@ -55,6 +58,77 @@ WARPS = (1.0, 0.8, 0.9, 1.1, 1.25)
 OBSERVE = 30
 BANDAI = Path(os.environ.get("MOCAPDMP_BANDAI1", CMU35.parent / "bandai1"))
 GOALS = {"free": 0.8, "observe": 0.7}
+TEMPI = (1.0, 0.8, 1.2)
+GEN_FRAMES = 300
+"""``generate --tempo``: 10 s at 30 fps, nine or more walk cycles at each tempo."""
+
+
+def cadence(values: np.ndarray, fps: float) -> float:
+    """Cycles per second of a gait, from one hip's flexion (degrees, T): the frequency of its best two-harmonic fit.
+
+    A definition that knows nothing of the model: least squares of
+    ``a + sum_h b_h cos(2 pi h f t) + c_h sin(2 pi h f t)`` (h = 1, 2) over
+    f from 0.3 to 4 per second, the best f on a 0.002 grid, then refined
+    (a parabola through it and its neighbours). Works on two cycles (a
+    30 fps run of 40 frames), where an autocorrelation cannot.
+    """
+    t = np.arange(len(values)) / fps
+    x = np.asarray(values, dtype=np.float64)
+    grid = np.arange(0.3, 4.0, 0.002)
+
+    def residual(f: float) -> float:
+        A = np.column_stack([np.ones_like(t)] + [g(2 * np.pi * h * f * t) for h in (1, 2) for g in (np.cos, np.sin)])
+        coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+        return float(np.sum((A @ coef - x) ** 2))
+
+    r = np.array([residual(f) for f in grid])
+    i = int(np.clip(np.argmin(r), 1, len(grid) - 2))
+    a, b, c = r[i - 1], r[i], r[i + 1]
+    return float(grid[i] + 0.002 * 0.5 * (a - c) / (a - 2 * b + c))
+
+
+def tempo_generation(model, seen, tmp: Path) -> tuple[list[list[object]], list[str]]:  # type: ignore[no-untyped-def]
+    """``generate --tempo`` of the walk and the run at 0.8, 1 and 1.2, contacts on: cadence and the grounded checks.
+
+    The whole command's path (:func:`generate_to_file`, its AMC read back);
+    cadence by :func:`cadence` on each hip (their mean), relative to the
+    tempo 1 output's; the physics measured from outside (:mod:`mocapdmp.core.measures`,
+    the training trials as the baseline), against issue 22's checks.
+    """
+    sk = seen[0].skeleton
+    base, ground = Baseline.from_motions(seen), learn_ground(seen)
+    rows: list[list[object]] = []
+    verdicts: list[str] = []
+    for label in ("walk", "run"):
+        own = None
+        for f in TEMPI:
+            out = generate_to_file(model, tmp / f"{label}-{f:g}.amc", label=label, frames=GEN_FRAMES,
+                                   tempo=None if f == 1.0 else f, force=True)  # fmt: skip
+            back = read_amc(out.path, sk, fps=30)
+            hips = [back.values[:, back.channels.index(c)] for c in ("lfemur.rx", "rfemur.rx")]
+            cad = float(np.mean([cadence(h, 30.0) for h in hips]))
+            own = cad if f == 1.0 else own
+            r = measure(back, base, ground=ground)
+            training_speed = base.training[label].mean["root_speed"]
+            missed = []
+            if r.frames_below:
+                missed.append(f"{r.frames_below} frames below")
+            if np.isfinite(r.skating) and r.skating > 0.25:
+                missed.append(f"skating {r.skating:.2f} m/s")
+            if np.isfinite(r.limit_excess) and r.limit_excess > 1e-6:
+                missed.append(f"{r.limit_channel} {r.limit_excess:.1f} deg beyond the limits")
+            if r.step_ratio > 1:
+                missed.append(f"step ratio {r.step_ratio:.2f}")
+            rows.append([label, f"{f:g}", f"{cad:.3f}", "-" if own is None else f"{cad / own:.3f}",
+                         f"{r.lowest_mm:.1f}", r.frames_below, f"{r.skating:.3f}", f"{r.limit_excess:.2f}",
+                         f"{r.step_ratio:.2f}", f"{r.root_speed / training_speed:.2f}",
+                         "-" if r.com_residual is None else f"{r.com_residual:.3f}"])  # fmt: skip
+            if f != 1.0:
+                ok = own is not None and abs(cad / own / f - 1) <= 0.05
+                verdicts.append(f"generate --tempo {f:g}, {label}: cadence {cad / own:.3f} x the movement's own "
+                                f"(asked {f:g}: {'within' if ok else 'NOT within'} 5%); grounded checks "
+                                f"{'met' if not missed else 'NOT met: ' + '; '.join(missed)}")  # fmt: skip
+    return rows, verdicts
 
 
 def rmse(a: np.ndarray, b: np.ndarray) -> float:
@@ -75,7 +149,12 @@ _PROMPS: dict[tuple[int, str], object] = {}
 def promp_prediction(train_values: list[np.ndarray], truth: np.ndarray, k: int, key: tuple[int, str]) -> np.ndarray:
     """movement_primitives' ProMP on time-normalised demonstrations, conditioned on the first k frames of ``truth``.
 
-    One ProMP per fold and label (``key``), fitted on the first call.
+    One ProMP per fold and label (``key``), fitted on the first call: each
+    demonstration's weights by the library's ridge regression
+    (``ProMP.weights``), their mean and covariance (plus 1e-6 on the
+    diagonal: fewer demonstrations than weights) set by
+    ``from_weight_distribution``, Paraschos et al.'s (2013) estimate.
+    (``ProMP.imitate``, the library's EM, takes hours here: 1,000 weights.)
     """
     from movement_primitives.promp import ProMP
 
@@ -83,8 +162,8 @@ def promp_prediction(train_values: list[np.ndarray], truth: np.ndarray, k: int, 
     promp = _PROMPS.get(key)
     if promp is None:
         promp = ProMP(n_dims=C, n_weights_per_dim=20)
-        Ts = [np.linspace(0.0, 1.0, len(v)) for v in train_values]
-        promp.imitate(Ts, train_values)
+        W = np.array([promp.weights(np.linspace(0.0, 1.0, len(v)), v) for v in train_values])
+        promp.from_weight_distribution(W.mean(axis=0), np.cov(W, rowvar=False) + 1e-6 * np.eye(W.shape[1]))
         _PROMPS[key] = promp
     T = truth.shape[0]
     t = np.linspace(0.0, 1.0, T)
@@ -120,16 +199,32 @@ def cmu(folds: list[int], steps: int | None) -> tuple[list[dict], float]:  # typ
               for n in WALKS + RUNS}  # fmt: skip
     rows: list[dict] = []  # type: ignore[type-arg]
     t0 = time.perf_counter()
+    first = None
     for k in folds:
         unseen = [n for i, n in enumerate(WALKS) if i % 9 == k] + [n for j, n in enumerate(RUNS) if j % 9 == k]
         seen = [trials[n] for n in WALKS + RUNS if n not in unseen]
         cfg = TrainConfig() if steps is None else TrainConfig(steps=steps)
         model = train(seen, cfg)
+        first = first or (model, seen)
         for n in unseen:
             for w in WARPS:
                 score(model, seen, warped(trials[n], w), rows=rows, label=trials[n].label, warp=w, peer=True)
         print(f"fold {k}: {len(unseen)} unseen trials, {time.perf_counter() - t0:.0f} s", flush=True)
-    return rows, time.perf_counter() - t0
+    return rows, time.perf_counter() - t0, first
+
+
+def cadence_spread() -> list[list[object]]:
+    """Each label's cadence over the shared 30 fps trials: mean, min, max."""
+    sk = read_asf(CMU35 / "35.asf")
+    out = []
+    for label, numbers in (("walk", WALKS), ("run", RUNS)):
+        cads = []
+        for n in numbers:
+            m = read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label=label)
+            cads.append(np.mean([cadence(m.values[:, m.channels.index(c)], 30.0) for c in ("lfemur.rx", "rfemur.rx")]))
+        c = np.array(cads)
+        out.append([label, len(c), f"{c.mean():.3f}", f"{c.min():.3f}", f"{c.max():.3f}", f"{c.max() / c.min():.2f}"])
+    return out
 
 
 def bandai(steps: int | None) -> tuple[list[dict], float]:  # type: ignore[type-arg]
@@ -177,8 +272,14 @@ def main() -> None:
     ap.add_argument("--no-write", action="store_true")
     args = ap.parse_args()
     load0 = os.getloadavg()[0]
-    rows, secs = cmu([int(k) for k in args.folds.split(",")], args.steps)
+    rows, secs, (model, seen) = cmu([int(k) for k in args.folds.split(",")], args.steps)
     table_rows, verdicts = summary(rows, ("free", "observe", "promp"), "warp")
+    spread = cadence_spread()
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        gen_rows, gen_verdicts = tempo_generation(model, seen, Path(tmp))
+    verdicts += gen_verdicts
     parts = [
         "## Tempo: trials at a pace the model was not trained on (issue 28)",
         f"`benchmarks/tempo.py`, {today()}, {machine()}; load average {load0:.1f} at the start; CMU folds "
@@ -190,6 +291,16 @@ def main() -> None:
         "length known. A warp resamples the trial to that fraction of its length at 30 fps (slower above 1: its "
         "speed changes with its cadence).",
         table(["label", "warp", "trials", "free", "observe 30", "ProMP, observe 30"], table_rows),
+        "The real spread of cadence in the shared 30 fps trials (cycles per second, by :func:`cadence`: the "
+        "frequency of the best two-harmonic fit to each hip's flexion, their mean), against which the warps 0.8-1.25 are wide:",
+        table(["label", "trials", "cadence mean", "min", "max", "max / min"], spread),
+        f"`generate --tempo` (the first fold's model, {GEN_FRAMES} frames, contacts on, the AMC read back): cadence "
+        "by the same definition, relative to the same command without `--tempo`; the physics from outside "
+        "(core.measures, the fold's training trials as the baseline; issue 22's checks: no frame more than 5 mm "
+        "below, skating <= 0.25 m/s, no limit excess, step ratio <= 1). Root speed relative to the training "
+        "trials' (a slower walk travels slower: not a check here).",
+        table(["label", "tempo", "cadence (1/s)", "x tempo 1", "lowest foot (mm)", "frames below", "skating (m/s)",
+               "limit excess (deg)", "step ratio", "speed / training", "COM residual"], gen_rows),
     ]
     if not args.no_bandai:
         brows, bsecs = bandai(args.steps)
