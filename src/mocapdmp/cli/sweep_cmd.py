@@ -56,7 +56,7 @@ def sweep_cmd(
     data: Annotated[Path, typer.Argument(help="A dataset file (DATA.h5): every motion in it is a trial.", metavar="DATA.h5")],
     out_path: Annotated[
         Path, typer.Option("--out", help="Sweep file to write; rerunning into it reuses its finished cells.",
-                           metavar="SWEEP.h5", rich_help_panel=OUTPUT)
+                           metavar="FILE", rich_help_panel=OUTPUT)
     ],
     folds: Annotated[
         str, typer.Option("--folds", help="K (stratified by label: the i-th trial of each label is held out in fold "

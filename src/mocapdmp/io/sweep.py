@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from os import PathLike
@@ -105,7 +106,13 @@ class SweepFile:
 
 
 def is_sweep_file(path: str | PathLike[str]) -> bool:
-    """Whether ``path`` is an HDF5 file whose ``format`` is ``mocapdmp.sweep`` (False for anything unreadable)."""
+    """Whether ``path`` is an HDF5 file whose ``format`` is ``mocapdmp.sweep`` (False for anything unreadable).
+
+    Only a regular file is opened: a FIFO or a device is not a sweep file,
+    and opening one could block (whoever reads it next refuses it).
+    """
+    if not os.path.isfile(path):
+        return False
     try:
         with h5py.File(path, "r") as f:
             value = f.attrs.get("format")
