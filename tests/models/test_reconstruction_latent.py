@@ -20,7 +20,7 @@ from mocapdmp.services import train
 from mocapdmp.services.reconstruct import reconstruct
 
 MISSING = dict(missing=["right-leg"], frames="30:", method="latent")
-MODEL_NOTE = "latent: the prior is movement 'walk''s DMP"
+MODEL_NOTE = "latent: the prior is the DMP of movement 'walk'"
 UNKNOWN_NOTE = "latent: the motion's movement is not known (no label): a DMP of the recording is the prior"
 
 

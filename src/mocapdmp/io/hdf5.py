@@ -935,7 +935,7 @@ def _check_same_skeleton(stored: Skeleton, motions: Sequence[Motion], path: Path
         diff = skeleton_difference(stored, m.skeleton)
         if diff is not None:
             raise SkeletonMismatchError(
-                f"holds motions on another skeleton than motion {m.name!r}'s: {diff}; put it in another file", path=path
+                f"holds motions on another skeleton than that of motion {m.name!r}: {diff}; put it in another file", path=path
             )
 
 

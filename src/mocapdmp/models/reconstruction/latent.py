@@ -313,7 +313,7 @@ class Latent(Method):
             mv = self._movement(label)
             if o.dmp == "model" and mv is not None:
                 prior = movement_prior(mv, T, dt, z_start, period, o.weights)
-                notes.append(f"latent: the prior is movement {mv.label!r}'s DMP")
+                notes.append(f"latent: the prior is the DMP of movement {mv.label!r}")
                 used = "model"
             else:
                 if o.dmp == "model":
