@@ -80,7 +80,7 @@ def source_row(name: str, s: TrialSummary) -> list[object]:
 
     return [f"source {name} (mean of {s.trials}, range)", "-", span("lowest_mm", 1), f"{s.mean['frames_below']:.0f}",
             span("skating", 3), span("contact_fraction", 2), span("root_speed", 2), "-", fmt(s.mean["limit_excess"], 2),
-            f"{fmt(s.mean['step_ratio'], 2)} (max {fmt(s.high['step_ratio'], 2)})", "-"]  # fmt: skip
+            f"{fmt(s.mean['step_ratio'], 2)} (max {fmt(s.high['step_ratio'], 2)})", span("com_residual", 3)]  # fmt: skip
 
 
 def output_row(name: str, r: Measures, speed: float | None) -> list[object]:
@@ -111,12 +111,13 @@ def failures(r: Measures, speed: float | None, data: str) -> list[str]:
 class Study:
     """One model, its baseline and its outputs, raw and default, measured."""
 
-    def __init__(self, key: str, title: str, data: str, motions: list, steps: int, read_back: Callable) -> None:  # type: ignore[type-arg]
+    def __init__(self, key: str, title: str, data: str, motions: list, steps: int, read_back: Callable,  # type: ignore[type-arg]
+                 dmp: str = "auto") -> None:  # fmt: skip
         self.key, self.title, self.data, self.read_back = key, title, data, read_back
         self.baseline = Baseline.from_motions(motions)
         self.ground = learn_ground(motions)  # the COM residual's floor and rest heights: the training motions' own
         t = time.perf_counter()
-        self.model = train(motions, TrainConfig(steps=steps))
+        self.model = train(motions, TrainConfig(steps=steps, dmp_type=dmp))
         self.seconds = time.perf_counter() - t
         self.rows: list[list[object]] = [source_row(f"{label}s", s) for label, s in self.baseline.training.items()]
         self.verdicts: list[str] = []
@@ -140,15 +141,15 @@ class Study:
                                        "training": {k: v.to_json() for k, v in result.physics.training.items()}}  # fmt: skip
 
 
-def cmu_study(steps: int, tmp: Path, fps: int) -> Study:
+def cmu_study(steps: int, tmp: Path, fps: int, dmp: str = "auto") -> Study:
     sk = read_asf(CMU35 / "35.asf")
     if fps == 30:
         motions = [read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label="walk") for n in WALKS]
         motions += [read_amc(CMU35 / "30fps" / f"35_{n:02d}.amc", sk, fps=30, label="run") for n in RUNS]
     else:
         motions = [read_amc(CMU35 / "35_01.amc", sk, fps=120, label="walk")]
-    title = "CMU 30 fps" if fps == 30 else "CMU 120 fps"
-    study = Study(f"cmu{fps}", title, "cmu", motions, steps, lambda p: read_amc(p, sk, fps=fps))
+    title = ("CMU 30 fps" if fps == 30 else "CMU 120 fps") + ("" if dmp == "auto" else f", --dmp {dmp}")
+    study = Study(f"cmu{fps}{dmp}", title, "cmu", motions, steps, lambda p: read_amc(p, sk, fps=fps), dmp=dmp)
     lengths = (None, 150) if fps == 30 else (150, 600)
     for label in ("walk", "run") if fps == 30 else ("walk",):
         for n in lengths:
@@ -220,7 +221,9 @@ def issue_table(cmu: Study, bandai: Study) -> str:
          "0 mm below, skating 0.067 m/s, contacts 11% against 48% in training",
          f"{max(0.0, -jo.get('lowest_foot_mm', float('nan'))):.0f} mm below, skating {jo.get('foot_skating_m_s')} m/s, "
          f"contacts {100 * jo.get('contact_fraction', float('nan')):.0f}% against {100 * jt.get('contact_fraction', float('nan')):.0f}%"],
-        ["centre-of-mass residual", "CMU run 0.065, Bandai walk 0.36", "not measured here (core/com.py)"],
+        ["centre-of-mass residual (BW)", "CMU run 0.065, Bandai walk 0.36",
+         f"CMU run {fmt(run.com_residual, 3)} (raw {fmt(c[('run, 150 frames', 'raw')].com_residual, 3)}), Bandai walk "
+         f"{fmt(bw.com_residual, 3)} (raw {fmt(bw_raw.com_residual, 3)})"],
     ]  # fmt: skip
     return table(["figure", "issue 22 (today, its review)", "this run"], rows)
 
@@ -242,6 +245,7 @@ def main() -> None:
         print(f"# CMU 30 fps: trained in {cmu30.seconds:.0f} s", flush=True)
         cmu120 = cmu_study(args.steps, Path(tmp), 120)
         print(f"# CMU 120 fps: trained in {cmu120.seconds:.0f} s", flush=True)
+        cmu120r = cmu_study(args.steps, Path(tmp), 120, dmp="rhythmic")
         bandai = bandai_study(args.steps, Path(tmp))
         print(f"# Bandai: trained in {bandai.seconds:.0f} s", flush=True)
     total = time.perf_counter() - t0
@@ -279,6 +283,11 @@ def main() -> None:
         table(HEADER, cmu30.rows),
         "**CMU 35_01 at 120 fps** (the only trial at that rate, a walk), a default `train` on it alone:",
         table(HEADER, cmu120.rows),
+        "With one demonstration per movement, `--dmp auto` keeps a discrete DMP (the thesis's reproduction of "
+        "35_01), and a discrete DMP's `--frames N` is its duration (temporal scaling: 150 frames of a 358-frame "
+        "walk is the whole walk 2.4 times as fast, 600 frames 0.6 times as fast): its speed follows `--frames` by "
+        "design. The same trial with `--dmp rhythmic` walks on at its own cadence for any length:",
+        table(HEADER, cmu120r.rows[len(cmu120r.baseline.training):]),
         "**Bandai-Namco**: a default `train` on all 18 shared files (12 walks, 6 runs, 30 fps). Floor "
         f"{b.floor:.2f} cm on the model's skeleton. Two of the files ({', '.join(OTHER_HEADER)}) have "
         "another header, whose toe End Sites lie ahead of the toe joint (the other sixteen's: on it) and reach "
@@ -296,9 +305,9 @@ def main() -> None:
         "Done when (issue 22, default settings): no output frame more than 5 mm below the floor; skating <= "
         f"{SKATING_LIMIT['cmu']} m/s on CMU and <= {SKATING_LIMIT['bandai']} m/s on Bandai; walk and run speed "
         "within 15% of their training trials'; no channel beyond the limits by more than the training trials go; "
-        "no per-frame change above the training trials' largest + 1 degree; COM residual <= 0.05 body weight (not "
-        "measured here yet). The reconstruction criteria are measured by the reconstruction benchmarks.\n\n"
-        + "\n".join(f"- {v}" for v in cmu30.verdicts + cmu120.verdicts + bandai.verdicts),
+        "no per-frame change above the training trials' largest + 1 degree; COM residual <= 0.05 body weight. "
+        "The reconstruction criteria are measured by the reconstruction benchmarks.\n\n"
+        + "\n".join(f"- {v}" for v in cmu30.verdicts + cmu120.verdicts + cmu120r.verdicts + bandai.verdicts),
         ATTRIBUTION,
     ]
     body = "\n\n".join(parts)
