@@ -57,6 +57,19 @@ def test_fit_phase_recovers_the_phase_of_frames_on_the_cycle():
         assert found.period == dmp.period_
 
 
+def test_fit_phase_finds_the_period_of_slower_frames_on_a_log_grid_that_stays_positive():
+    dmp = toy_dmp(n_bases=10)
+    pos, vel = dmp.limit_cycle(3600)
+    slow = 1.2 * dmp.period_
+    z = dmp.rollout(n_frames=60, y0=pos[0], yd0=vel[0] / 1.2, phase=0.0, tau=1.2)
+    found = fit_phase(dmp, z, fit_period=True, period_std=0.1 * dmp.period_)
+    assert found.period == pytest.approx(slow, rel=0.02)
+    # a spread wider than a third of the mean (styles of very different pace): a linear grid of
+    # +-3 standard deviations would reach periods at and below zero; the log grid never does
+    wide = fit_phase(dmp, z, fit_period=True, period_std=0.6 * dmp.period_)
+    assert wide.period > 0 and np.isfinite(wide.cost)
+
+
 def test_posterior_equals_the_closed_form_gaussian_conditional():
     dmp = toy_dmp()
     rng = np.random.default_rng(3)

@@ -266,8 +266,10 @@ def fit_phase(
     anchor is compared with them (``metric``: a factor ``L`` of the space's
     metric, residuals as ``r L``). With ``fit_period`` the period is searched
     too, within ``period_span`` standard deviations (``period_std``, default the
-    demonstrations') of ``period_mean`` (default the movement's), with a Gaussian prior on it. Each
-    refinement searches 5 x 5 points around the best, a quarter as wide.
+    demonstrations') of ``period_mean`` (default the movement's), with a Gaussian prior on it; the
+    grid is even in the log of the period (``exp(+-span Ps / Pm)`` about ``Pm``: the linear grid to first
+    order, and never a period at or below zero, however wide the spread). Each refinement searches
+    5 x 5 points around the best, a quarter as wide.
     """
     z_obs = np.asarray(z_obs, dtype=np.float64)
     L = _metric(metric, z_obs.shape[1])
@@ -287,18 +289,19 @@ def fit_phase(
         c = 0.5 * float((r * r).sum()) / s2
         return c + (0.5 * ((period - Pm) / Ps) ** 2 if fit_period else 0.0)
 
-    periods = Pm + Ps * np.linspace(-period_span, period_span, period_grid) if fit_period else np.array([Pm])
+    spread = Ps / Pm  # the grid's half-width in log period, per standard deviation
+    periods = Pm * np.exp(spread * np.linspace(-period_span, period_span, period_grid)) if fit_period else np.array([Pm])
     best = min((cost(p0, P), p0, P) for P in periods for p0 in np.linspace(0.0, TWO_PI, grid, endpoint=False))
     width_phi = TWO_PI / grid
-    width_P = Ps * 2 * period_span / (period_grid - 1) if fit_period else 0.0
+    width_log = spread * 2 * period_span / (period_grid - 1) if fit_period else 0.0
     for _ in range(refinements):
         c0, p0, P0 = best
         for dphi in np.linspace(-width_phi, width_phi, 5):
-            for dP in np.linspace(-width_P, width_P, 5) if fit_period else (0.0,):
-                cand = (cost(p0 + dphi, P0 + dP), p0 + dphi, P0 + dP)
+            for dlog in np.linspace(-width_log, width_log, 5) if fit_period else (0.0,):
+                cand = (cost(p0 + dphi, P0 * np.exp(dlog)), p0 + dphi, P0 * float(np.exp(dlog)))
                 best = min(best, cand)
         width_phi /= 4
-        width_P /= 4
+        width_log /= 4
     c, p, P = best
     return PhaseFit(phase=float(np.mod(p, TWO_PI)), period=float(P), cost=float(c))
 

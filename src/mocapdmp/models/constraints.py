@@ -90,18 +90,23 @@ STEP_SLACK = 0.2
 
 @dataclass(frozen=True)
 class ConstraintWeights:
-    """The weights of the terms of the objective (see the module docstring)."""
+    """The weights of the terms of the objective (see the module docstring).
+
+    ``root`` and ``slide`` were chosen by the dynamics of generated walks and
+    runs (MuJoCo's root residual, every kinematic check kept) on a model of
+    trials no benchmark reports: ``benchmarks/tune_constraints.py``.
+    """
 
     data: float = 1.0
     floor: float = 30.0
     rest: float = 1.0
-    slide: float = 3.0
+    slide: float = 1.0
     slide_tolerance: float = SLIDE_TOLERANCE
     skim: float = 1.0
     limits: float = 100.0
     steps: float = 100.0
     smooth: float = 1.0
-    root: float = 1.0
+    root: float = 3.0
     root_speed: float = 0.01
     residual: float = 30.0
     residual_smooth: float = 300.0
