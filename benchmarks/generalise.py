@@ -60,7 +60,7 @@ from mocapdmp.models import TrainConfig, prepare
 from mocapdmp.models.evaluation import encode_state, reproduce
 from mocapdmp.models.generation import generate_values
 from mocapdmp.models.inference import phase_of, predict, sample
-from mocapdmp.models.movements import Movement
+from mocapdmp.models.movements import Movement, MovementSet
 from mocapdmp.models.data import model_values
 from mocapdmp.models.periodic import fit_dmp, joint_limits, limit_excess, make_dmp
 from mocapdmp.services import train
@@ -97,7 +97,7 @@ def aligned_distance(a: np.ndarray, b: np.ndarray) -> float:
 def discrete_copy(model, data):
     """The same network with each movement's discrete DMP, as ``train`` fitted it before ``--dmp auto``."""
     today_model = copy.copy(model)
-    today_model.movements = {}
+    today_model.movements = MovementSet()
     for lab in data.labels:
         dmp = fit_dmp(model.config, lab, model.encode, None)
         learned = getattr(model, "layer_params", {}).get(f"{lab.label}.w")
@@ -110,7 +110,7 @@ def discrete_copy(model, data):
 def phase0_rhythmic_copy(model, data):
     """The same network with today's ``--rhythmic`` DMP: resampled demonstrations, all taken to start at phase 0."""
     out = copy.copy(model)
-    out.movements = dict(model.movements)
+    out.movements = MovementSet(model.movements)
     for lab in data.labels:
         dmp = make_dmp(model.config, True)
         assert isinstance(dmp, RhythmicDMP)
