@@ -157,6 +157,7 @@ def run_fold(k: int, motions: dict[int, object], steps: int, scores: dict, sampl
             row[f"nn{K}"] = rmse(truth[K:], min(normalised, key=lambda c: rmse(truth[:K], c[:K]))[K:])
             row[f"phase{K}"] = rmse(truth[K:], predict(model, truth_all[:K], lab, T, anchor=False)[K:, rot])
             row[f"predict{K}"] = rmse(truth[K:], reproduce(model, motions[n], observe=K).generated[K:, rot])
+            row[f"frames{K}"] = rmse(truth[K:], reproduce(model, motions[n], observe=K, tempo_from="frames").generated[K:, rot])
             latent = reconstruct(today_model, motions[n], missing=list(model.channels), frames=f"{K}:", method="latent")
             row[f"latent{K}"] = rmse(truth[K:], model_values(latent.motion, model.channels)[K:, rot])
     # sampling: every label of the fold
@@ -238,6 +239,7 @@ def predict_rows(K: int) -> tuple[tuple[str, str], ...]:
         (f"latent{K}", f"K = {K}: today's `reconstruct --method latent`, every channel missing from frame {K}"),
         (f"phase{K}", f"K = {K}: phase fitted to the {K} frames"),
         (f"predict{K}", f"K = {K}: **default** `evaluate --observe {K}` (phase, then the anchor's posterior)"),
+        (f"frames{K}", f"K = {K}: the same with the period fitted to the {K} frames too (`--tempo-from frames`)"),
     )
 
 

@@ -64,6 +64,22 @@ def test_a_slowed_trial_given_its_length_is_rolled_out_at_its_tempo(model, cmu35
         pytest.approx(1 / model.movement("walk").dmp.period_, rel=0.05)
 
 
+def test_a_slowed_trial_s_first_frames_move_its_tempo_towards_theirs_where_asked(model, cmu35_30fps):
+    trial = cmu35_30fps[8]  # not a training walk
+    n = int(round((trial.n_frames - 1) * 1.25)) + 1
+    slow = trial.replace(values=resample_values(trial.values, n))
+    fill = model.movement("walk").fill
+    own = 1 / model.movement("walk").dmp.period_
+    by_frames = reproduce(model, slow, observe=40, tempo_from="frames")
+    as_trained = reproduce(model, slow, observe=40)  # the default: the movement's own period
+    got = cadence(model, model.map.complete(by_frames.modelled, fill, name="f", fps=30))
+    assert cadence(model, model.map.complete(as_trained.modelled, fill, name="m", fps=30)) == pytest.approx(own, rel=0.1)
+    # slower than the trained cadence, not all the way: the prior is the training walks' spread of period, narrow
+    assert own / 1.25 < got < 0.97 * own
+    with pytest.raises(ConfigError, match="--observe"):
+        reproduce(model, slow, tempo_from="frames")
+
+
 def test_the_commands_take_a_tempo(model, cmu35, tmp_path):
     import json
 

@@ -133,9 +133,9 @@ def evaluate_cmd(
                           "score frames N to the end.")
     ] = 0,
     tempo_from: Annotated[
-        str, typer.Option("--tempo-from", help="Where a rhythmic rollout's tempo comes from: the movement's own, or "
-                          "each motion's length (as if the trial's duration were known).", metavar="movement|length",
-                          callback=one_of("movement", "length"))
+        str, typer.Option("--tempo-from", help="Where a rhythmic rollout's tempo comes from: the movement's own, the "
+                          "observed frames (with --observe), or each motion's length (as if the trial's duration were "
+                          "known).", metavar="movement|frames|length", callback=one_of("movement", "frames", "length"))
     ] = "movement",
     per_channel: Annotated[bool, typer.Option("--per-channel", help="Show every channel's RMSE.")] = False,
     physics: Annotated[

@@ -48,7 +48,7 @@ def encode_state(model: Model, values: np.ndarray, dt: float) -> tuple[np.ndarra
     return z, z[0], zd0, z[-1]
 
 
-TEMPO_SOURCES = ("movement", "length")
+TEMPO_SOURCES = ("movement", "frames", "length")
 
 
 def reproduce(
@@ -66,7 +66,11 @@ def reproduce(
     (:func:`~.inference.predict`). ``tempo_from="length"`` gives the model the
     trial's length: a rhythmic movement then runs at the period the length
     implies, with the shape of that tempo (:func:`~.inference.at_tempo`; a
-    discrete movement is stretched to the length either way). The motion is
+    discrete movement is stretched to the length either way); with
+    ``observe``, the period is also fitted to the K frames, under a prior
+    centred on the length's. ``tempo_from="frames"`` fits the period to the
+    K frames alone (``observe`` only; the prior: the demonstrations' spread
+    about the movement's period). The motion is
     resampled to the movement's frame rate first if needed.
     """
     model.values_of(motion.frames(0, 1))  # the channels match, before anything else
@@ -85,12 +89,15 @@ def reproduce(
     if tempo_from not in TEMPO_SOURCES:
         raise UnknownNameError("tempo source", tempo_from, TEMPO_SOURCES)
     by_length = tempo_from == "length"
+    if tempo_from == "frames" and not observe:
+        raise ConfigError("--tempo-from frames fits the tempo to the observed frames: give them (--observe K)")
     if observe:
         if goal == "own":
             raise ConfigError("--observe predicts from the first frames: it takes no goal from the motion (--goal own)")
         if not 1 <= observe < T:
             raise ConfigError(f"--observe {observe}: {motion.name!r} has {T} frames; observe between 1 and {T - 1}")
-        generated = predict(model, truth[:observe], label, T, length_known=by_length)
+        generated = predict(model, truth[:observe], label, T, length_known=by_length,
+                            fit_period=by_length or tempo_from == "frames")  # fmt: skip
         latent = None
     else:
         z, z0, zd0, z_goal = encode_state(model, truth, mv.dt)

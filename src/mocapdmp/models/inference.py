@@ -127,9 +127,11 @@ def predict(
     A rhythmic movement: the start phase that best explains the observed
     frames (least squares in the decoder's pull-back metric, at the
     movement's period and shared weights; ``fit_period`` also fits the
-    period, by default where the movement has a tempo model, under a prior
-    centred on its period or, with ``length_known``, on the period
-    ``n_frames`` implies), then the shape of that tempo (:func:`at_tempo`)
+    period, under a prior centred on its period or, with ``length_known``,
+    on the period ``n_frames`` implies; by default only then: where every
+    trial of a movement has one cadence, as the shared CMU walks nearly do,
+    a period fitted to a few frames alone made the leave-one-out predictions
+    worse, docs/benchmarks.md, generalisation), then the shape of that tempo (:func:`at_tempo`)
     and (``anchor``) the anchor's posterior mean given the frames under the
     prior of the demonstrations' anchors; rolled out from the first observed
     state. A discrete movement has no phase to fix: its rollout from
@@ -155,7 +157,7 @@ def predict(
         dmp = mv.dmp
         metric = latent_metric(model, mv.label)
         tempo = mv.tempo
-        fit_period = tempo is not None if fit_period is None else fit_period
+        fit_period = (tempo is not None and length_known) if fit_period is None else fit_period
         mean_period = tempo.period_for_length(n_frames, mv.dt) if length_known and tempo is not None else None
         period_std = mean_period * tempo.log_cycles_std if mean_period is not None and tempo is not None else None
         fit = fit_phase(dmp, z, metric=metric, fit_period=fit_period, period_mean=mean_period,
