@@ -20,7 +20,10 @@ writes it by default, has its lean within 5 degrees of its training
 motions', its root speed within 15% and its knee swing within 20%. The
 section also names the machine and its load (the machine is shared: the
 times are noisy). The grounded checks of issue 22 (feet, floor, joint
-limits) are not made here: they come with the constraints it builds.
+limits) are made as well, from outside the constraints
+(:mod:`mocapdmp.core.measures`, the guide's motions as the baseline): no
+frame more than 5 mm below the floor, skating at most 0.30 m/s (Bandai's
+goal), no limit excess, step ratio at most 1, COM residual at most 0.05.
 
     python benchmarks/bandai_guide.py [--runs 5:500 5:3000 10:500 10:1500] [--no-write]
 
@@ -40,7 +43,9 @@ from pathlib import Path
 import numpy as np
 from _report import CMU35, machine, table, today, update_section
 
+from mocapdmp.core.contacts import learn_ground
 from mocapdmp.core.kinematics import forward_kinematics
+from mocapdmp.core.measures import Baseline, measure
 from mocapdmp.core.naming import group_joints
 from mocapdmp.core.skeleton import body_root
 from mocapdmp.models import TrainConfig
@@ -96,6 +101,8 @@ def main() -> None:
     rows = [[f"training {label}s ({len(source[label])})", "-", "-", "-", f"{r['lean']:.1f}", f"{r['speed']:.2f}",
              f"{r['knee']:.0f}", "-"] for label, r in reference.items()]  # fmt: skip
     verdicts = []
+    base, ground = Baseline.from_motions(motions), learn_ground(motions)
+    rows = [[*r, "-", "-"] for r in rows]
     for run in args.runs:
         latent, steps = (int(x) for x in run.split(":"))
         load = os.getloadavg()[0]
@@ -103,7 +110,7 @@ def main() -> None:
         model = train(motions, TrainConfig(dmp_type="rhythmic", n_bases=20, latent=latent, steps=steps))
         seconds = time.perf_counter() - t0
         rmse = evaluate(model, motions).mean_rmse_deg
-        met = True
+        met, grounded = True, True
         with tempfile.TemporaryDirectory() as tmp:
             for label in ("walk", "run"):
                 for contacts in (True, False):
@@ -112,14 +119,25 @@ def main() -> None:
                     s, r = shape(g), reference[label]
                     ok = (abs(s["lean"] - r["lean"]) <= 5 and abs(s["speed"] / r["speed"] - 1) <= 0.15
                           and abs(s["knee"] / r["knee"] - 1) <= 0.2)  # fmt: skip
+                    p = measure(g, base, ground=ground)
+                    missed = [what for what, bad in (
+                        (f"{p.frames_below} frames below", p.frames_below > 0),
+                        (f"skating {p.skating:.2f}", np.isfinite(p.skating) and p.skating > 0.30),
+                        (f"{p.limit_channel} {p.limit_excess:.1f} deg over", np.isfinite(p.limit_excess) and p.limit_excess > 1e-6),
+                        (f"step ratio {p.step_ratio:.2f}", p.step_ratio > 1),
+                        (f"COM {p.com_residual:.3f}", p.com_residual is not None and p.com_residual > 0.05)) if bad]  # fmt: skip
                     if contacts:
                         met &= ok
+                        grounded &= not missed
                     what = f"--latent {latent} --steps {steps}: {label}" + ("" if contacts else ", --contacts off")
                     rows.append([what, f"{seconds:.0f}", f"{load:.1f}", f"{rmse:.2f}", f"{s['lean']:.1f}",
-                                 f"{s['speed']:.2f}", f"{s['knee']:.0f}", ("met" if ok else "not met")])  # fmt: skip
+                                 f"{s['speed']:.2f}", f"{s['knee']:.0f}", ("met" if ok else "not met"),
+                                 f"{p.lowest_mm:.0f} mm, skating {p.skating:.2f}, limits +{p.limit_excess:.1f}, steps "
+                                 f"{p.step_ratio:.2f}, COM {p.com_residual:.3f}",
+                                 "met" if not missed else "not met: " + "; ".join(missed)])  # fmt: skip
                     print(rows[-1], flush=True)
         verdicts.append(f"- --latent {latent} --steps {steps} ({seconds:.0f} s at load {load:.1f}): "
-                        f"{'met' if met else 'not met'}")  # fmt: skip
+                        f"shape {'met' if met else 'not met'}; grounded checks {'met' if grounded else 'not met'}")  # fmt: skip
     body = "\n".join([
         "## The guide's Bandai example: how long it must train",
         "",
@@ -134,10 +152,13 @@ def main() -> None:
         "training motions of its movement, each from its joint positions: trunk lean (hips-to-neck line from the "
         "vertical, mean), root speed (hips, horizontal), knee swing (range of the knee flexion, mean of both legs). "
         "Goal, for what `generate` writes by default: lean within 5 degrees, speed within 15%, knee swing within 20% "
-        "of the training motions'. Issue 22's grounded checks (feet, floor, joint limits) are not made here.",
+        "of the training motions'. Issue 22's grounded checks, from outside the constraints (core.measures, the "
+        "guide's motions as the baseline): no frame more than 5 mm below the floor, skating <= 0.30 m/s, no "
+        "joint-limit excess, step ratio <= 1, COM residual <= 0.05 body weight.",
         "",
         table(["what", "training (s)", "load", "rollout RMSE (deg)", "trunk lean (deg)", "root speed (m/s)",
-               "knee swing (deg)", "goal"], rows),  # fmt: skip
+               "knee swing (deg)", "goal", "lowest foot, skating (m/s), limit excess (deg), step ratio, COM (BW)",
+               "grounded checks"], rows),  # fmt: skip
         "",
         *verdicts,
     ])  # fmt: skip

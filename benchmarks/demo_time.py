@@ -7,7 +7,7 @@
   Goal: <= 60 s on a quiet 2-core machine.
 - **Reconstruction.** The demo's right-leg figure (walk_01, second half)
   with the default ``--contacts on`` against ``--contacts off``, both from
-  the model the timed run trained (so only the contact post-process
+  the model the timed run trained (so only the constraints
   differs); and the same for every synthetic walk, so the one the figure
   shows is not the only one reported. Goal: default within 10% of off.
 - **Data.** The embedded walks and runs against CMU subject 35 (walks
@@ -136,7 +136,7 @@ def main() -> None:
         table(["run", "wall (s)", "CPU, user + system (s)", "load before / after"], rows),
         "",
         "The right leg removed from the second half of each synthetic walk and reconstructed by the demo's model "
-        "(RMSE over the missing angles, degrees), with the default contact post-process and with `--contacts off`; "
+        "(RMSE over the missing angles, degrees), with the default constraints (`--contacts on`: the fill solved with the floor, joint limits and steps) and with `--contacts off`; "
         "goal: the demo's figure (walk_01) within 10% of off.",
         "",
         table(["walk", "contacts on (default)", "contacts off", "on / off"], rec),

@@ -11,7 +11,7 @@ import time
 
 
 from _report import CMU35, machine, table, today, update_section
-from cmu35_missing import ALL_METHODS, PROTOCOL_CONFIG, run_protocol, test_sequence, train_model
+from cmu35_missing import ALL_METHODS, PARTS, PROTOCOL_CONFIG, run_protocol, test_sequence, train_model
 from mocapdmp.core import resolve_channels
 from mocapdmp.io import read_amc, read_asf
 from mocapdmp.models import TrainConfig
@@ -25,6 +25,7 @@ PUBLISHED = {  # Lawrence, AISTATS 2007, on 35_29, as printed in GPmat's README
     "nearest neighbour": (4.11, 3.20),
     "training mean": (10.5, 4.3),
 }
+CONTACTS_ON = "latent, `--contacts on` (the default of the command)"
 DEMOS = ["rradius", "right-forearm", "rtibia", "right-foreleg"]
 
 
@@ -39,9 +40,13 @@ def protocol(skeleton, steps: int) -> tuple[str, dict]:
                     f"model trained on {n_train} trials in {secs:.0f} s")  # fmt: skip
         for row in run_protocol(model, motion, frames, ALL_METHODS):
             results[(trial, str(row["part"]), str(row["method"]))] = float(row["rmse_deg"])
+        for part, bones in PARTS.items():  # the command's default: the fill solved with the floor, limits and steps
+            missing = resolve_channels(bones, motion.skeleton)
+            r = reconstruct(model, motion, missing=missing, frames=frames, method="latent", contacts=True)
+            results[(trial, part, CONTACTS_ON)] = float(r.mean_rmse_deg)
         print(info[-1], flush=True)
     rows = []
-    for method in ALL_METHODS:
+    for method in [*ALL_METHODS, CONTACTS_ON]:
         row = [method]
         for trial in HELD_OUT:
             row += [f"{results[(trial, 'leg', method)]:.2f}", f"{results[(trial, 'body', method)]:.2f}"]
@@ -72,6 +77,13 @@ def protocol(skeleton, steps: int) -> tuple[str, dict]:
             pub,
             "Against the targets (the default method `latent` below GP-LVM's figures, leg 3.0 and body 2.2, and "
             "better than `nearest` and `pca`): " + "; ".join(checks) + ".",
+            "Contacts (issue 22: a missing leg at least as well with them as without): " + "; ".join(
+                f"{t} leg {results[(t, 'leg', CONTACTS_ON)]:.2f} on, {results[(t, 'leg', 'latent')]:.2f} off "
+                f"({'at least as well' if results[(t, 'leg', CONTACTS_ON)] <= results[(t, 'leg', 'latent')] + 0.005 else 'WORSE'}), "
+                f"body {results[(t, 'body', CONTACTS_ON)]:.2f} on, {results[(t, 'body', 'latent')]:.2f} off" for t in HELD_OUT) + ". "
+            "The rows above the last are `--contacts off`; the last is `reconstruct`'s default, `--contacts on` "
+            "(only the filled values change, solved in latent space with the floor, the joint limits and the "
+            "steps between frames as constraints).",
             "The `latent` method runs with its defaults, which `benchmarks/tune_latent.py` chose on the validation "
             "walks 35_31 and 35_32 (its section of this page); none of the three walks above was used to choose any "
             "setting. The baselines have no tuned settings "

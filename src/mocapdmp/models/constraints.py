@@ -1,7 +1,9 @@
 r"""Feet, floor and joint limits solved where the motion is made: in the model's latent space.
 
-The post-process of :mod:`.ground` bends joint angles after the decoder;
-here the constraints are solved through it, as goal poses are. The
+Earlier versions bent joint angles after the decoder (a post-process of
+leg IK, removed: measured from outside, it made reconstructions worse and
+broke joint limits); here the constraints are solved through the decoder,
+as goal poses are. The
 unknowns are the latent trajectory ``Z`` (T, K) the draft was decoded
 from, a smooth correction ``d`` (T, 3) of the body root's translation and
 a small, smooth joint-space residual ``E`` (T, C) for what the latent path

@@ -43,7 +43,7 @@ has no online form of its own: it runs on a sliding window of the last
 frame is the output (causal by construction, at the cost of one whole
 ``fill`` per frame). What cannot be made causal at all is named in
 docs/mathematics.md (online reconstruction): the ``latent`` method's
-whole-trial solve (replaced by the filter above), the contacts post-process
+whole-trial solve (replaced by the filter above), the contact constraints
 and resampling.
 """
 

@@ -7,8 +7,8 @@
 with each output frame computed from the input frames up to it
 (:class:`mocapdmp.models.online.SkeletonTracker`): the same declaration of
 what is missing, the same result and scores, no resampling (the tracker
-runs at the motion's own frame rate) and no contacts post-process (it
-solves the whole trial at once).
+runs at the motion's own frame rate) and no contact constraints (they
+solve the whole trial at once).
 
 :func:`stream_frames` runs a tracker over lines of text, one frame a line,
 and yields each filled frame as a line as soon as it is computed
