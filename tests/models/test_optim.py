@@ -188,7 +188,7 @@ def test_lbfgs_finds_the_minimum_scipy_finds_on_a_small_network_fit():
         flat.zero_grad()
         loss = ((net(x) - y) ** 2).mean()
         loss.backward()
-        return float(loss), flat.grad.detach().double().numpy().copy()
+        return float(loss.detach()), flat.grad.detach().double().numpy().copy()
 
     x0 = flat.flat.detach().double().numpy().copy()
     ref = minimize(loss_at, x0, jac=True, method="L-BFGS-B", options={"maxiter": 3000, "ftol": 1e-15, "gtol": 1e-10})
