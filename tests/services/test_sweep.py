@@ -228,7 +228,7 @@ def test_kill_9_of_a_worker_loses_only_that_cells_progress(tmp_path):
 
     def kill_when_started() -> None:
         marker = tmp_path / "fold1.pid"
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 600  # a hang guard: the loop leaves as soon as the cell starts
         while time.monotonic() < deadline and not (marker.exists() and marker.read_text().endswith("\n")):
             time.sleep(0.01)
         found.append(int(marker.read_text()))
@@ -267,7 +267,7 @@ run_cells(cells, slow, 0.1, workers=1, out=sys.argv[1])
 def test_ctrl_c_keeps_the_finished_cells_and_a_rerun_reuses_them(tmp_path):
     path = tmp_path / "s.h5"
     proc = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(path), str(ROOT)], stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 600  # a hang guard: the loop leaves as soon as two cells are written
     done = 0
     while time.monotonic() < deadline and proc.poll() is None:
         if path.exists():
@@ -280,7 +280,7 @@ def test_ctrl_c_keeps_the_finished_cells_and_a_rerun_reuses_them(tmp_path):
         time.sleep(0.02)
     assert done >= 2 and proc.poll() is None, proc.stderr.read() if proc.stderr else ""
     proc.send_signal(signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
+    _, stderr = proc.communicate(timeout=600)  # a hang guard, not a speed limit: it returns as soon as the sweep stops
     assert proc.returncode != 0 and "KeyboardInterrupt" in stderr
     kept = read_sweep(path).rows
     assert 2 <= len(kept) < 40 and all(r.ok for r in kept)

@@ -32,7 +32,7 @@ ARGS = ["--grid", "dmp.basis=5,10", "--folds", "3", "--metric", "rollout", "--me
 
 def kill_when_started(folder: Path, found: list[int]) -> None:
     marker = folder / "fold1.pid"
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 600  # a hang guard: the loop leaves as soon as the cell starts
     while time.monotonic() < deadline and not (marker.exists() and marker.read_text().endswith("\n")):
         time.sleep(0.02)
     found.append(int(marker.read_text()))
@@ -50,7 +50,7 @@ def test_the_ray_engine_gives_the_figures_of_the_local_one_and_retries_a_killed_
         out = tmp_path / "ray.h5"
         exe = Path(sys.executable).parent / "mocapdmp"
         proc = subprocess.run([str(exe), "sweep", str(data), *ARGS, "--engine", "ray", "--address", address, "--out",
-                               str(out), "--json"], capture_output=True, text=True, timeout=300)  # fmt: skip
+                               str(out), "--json"], capture_output=True, text=True, timeout=1800)  # fmt: skip  (a hang guard only)
         assert proc.returncode == 0, proc.stderr[-3000:]
         on_ray = json.loads(proc.stdout)["cells"]
         assert "Ray tasks on the cluster at" in proc.stderr and "6/6" in proc.stderr

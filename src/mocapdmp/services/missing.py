@@ -18,10 +18,11 @@ import numpy as np
 from ..core.channels import resolve_channels
 from ..core.errors import ConfigError, SkeletonMismatchError
 from ..core.motion import Motion
+from ..core.skeleton import is_rotation
 from ..models import Model
 from ..models.rootmotion import DERIVED
 
-__all__ = ["ReconstructResult", "check_channels", "declare", "parse_frames", "score"]
+__all__ = ["ReconstructResult", "check_channels", "declare", "parse_frames", "score", "scored_result"]
 
 
 def parse_frames(text: str | None, n_frames: int) -> tuple[int, int]:
@@ -156,3 +157,30 @@ def score(
     rmse = {c: float(v) for c, v in zip(channels, np.sqrt(np.mean(err**2, axis=0)))}
     mean = float(np.sqrt(np.mean(err[:, rot] ** 2))) if rot.any() else None
     return rmse, mean
+
+
+def scored_result(
+    model: Model, motion: Motion, out: np.ndarray, *, method: str, declared: Sequence[str], frames: tuple[int, int],
+    observed: np.ndarray, truth: np.ndarray, notes: Sequence[str], measure: bool = True,
+) -> ReconstructResult:  # fmt: skip
+    """The result of filling ``motion`` to ``out`` (every skeleton channel): scored where the input held ``truth``.
+
+    ``truth`` is the input's values of the ``declared`` channels over
+    ``frames``; ``measure`` (where ``out`` is complete) adds the independent
+    measures of the output (:func:`mocapdmp.models.pipeline.measured_json`).
+    """
+    a, b = frames
+    measured = None
+    if measure and np.isfinite(out).all():
+        from ..models.pipeline import measured_json
+
+        done = motion.replace(values=out)
+        measured = measured_json(model, done, done, [motion.label] if motion.label in model.movements else model.labels)
+    cols = [motion.channels.index(c) for c in declared]
+    units = {c: "deg" if is_rotation(c) else "length" for c in declared}
+    rmse, mean = score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
+    return ReconstructResult(
+        motion=motion.replace(values=out, source=None, source_sha256=None), method=method, missing=tuple(declared),
+        frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
+        measured=measured,
+    )  # fmt: skip

@@ -45,11 +45,10 @@ import numpy as np
 from ..core.channels import resolve_channels
 from ..core.errors import ConfigError, DataError
 from ..core.motion import Motion
-from ..core.skeleton import is_rotation
 from ..models import Model
 from ..models.online import SkeletonTracker
 from ..models.reconstruction import DEFAULT_METHOD
-from .missing import ReconstructResult, check_channels, declare, score
+from .missing import ReconstructResult, check_channels, declare, scored_result
 
 ON_BAD = ("skip", "stop")
 """What :func:`stream_frames` does with a malformed line."""
@@ -112,19 +111,8 @@ def reconstruct_online(
         others = [i for i, c in enumerate(motion.channels) if c not in set(model.source_channels) and not observed[:, i].all()]
         if others:
             notes.append(f"{len(others)} non-modelled channels filled with the training values")
-    measured = None
-    if measure:
-        from ..models.pipeline import measured_json
-
-        done = motion.replace(values=out)
-        measured = measured_json(model, done, done, [motion.label] if motion.label in model.movements else model.labels)
-    units = {c: "deg" if is_rotation(c) else "length" for c in declared}
-    rmse, mean = score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
-    return ReconstructResult(
-        motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
-        frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
-        measured=measured,
-    )  # fmt: skip
+    return scored_result(model, motion, out, method=name, declared=declared, frames=(a, b), observed=observed,
+                         truth=truth, notes=notes, measure=measure)  # fmt: skip
 
 
 # --- streams ----------------------------------------------------------------------------------------

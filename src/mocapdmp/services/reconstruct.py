@@ -17,13 +17,12 @@ import numpy as np
 
 from ..core.errors import DataError
 from ..core.motion import Motion
-from ..core.skeleton import is_rotation
 from ..models import Model
 from ..models import inference
 from ..models.constraints import constrain_fill
 from ..models.reconstruction import DEFAULT_METHOD, METHODS, method_class
 from ..models.reconstruction.method import Method, model_view
-from .missing import ReconstructResult, check_channels, declare, parse_frames, score
+from .missing import ReconstructResult, check_channels, declare, parse_frames, scored_result
 
 __all__ = [
     "DEFAULT_METHOD", "METHODS", "PREDICT", "ReconstructResult", "parse_frames", "prediction_start", "reconstruct",
@@ -99,19 +98,8 @@ def reconstruct(
             notes.extend(more)
     out = view.put_back(filled)
     notes.extend(_fill_unmodelled(model, motion, observed, out))
-    measured = None
-    if np.isfinite(out).all():
-        from ..models.pipeline import measured_json
-
-        done = motion.replace(values=out)
-        measured = measured_json(model, done, done, [motion.label] if motion.label in model.movements else model.labels)
-    units = {c: "deg" if is_rotation(c) else "length" for c in declared}
-    rmse, mean = score(out[a:b][:, cols], truth, declared, units, motion.skeleton.units.angle)
-    return ReconstructResult(
-        motion=motion.replace(values=out, source=None, source_sha256=None), method=name, missing=tuple(declared),
-        frames=(a, b), n_filled=int((~observed).sum()), rmse=rmse, mean_rmse_deg=mean, units=units, notes=tuple(notes),
-        measured=measured,
-    )  # fmt: skip
+    return scored_result(model, motion, out, method=name, declared=declared, frames=(a, b), observed=observed,
+                         truth=truth, notes=notes)  # fmt: skip
 
 
 def _fill(

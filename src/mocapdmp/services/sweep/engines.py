@@ -111,6 +111,8 @@ def _serve(conn: Any, threads: int) -> None:
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(limits=threads)  # the BLAS numpy already loaded
+        # pickle here is interprocess communication with this sweep's own child processes over their pipe (what
+        # multiprocessing does for every message), never a file: sweep files are HDF5 (mocapdmp.io.sweep)
         work, shared = pickle.loads(conn.recv_bytes())
     except (EOFError, OSError):  # the parent went away
         return
