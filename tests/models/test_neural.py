@@ -173,7 +173,7 @@ def test_resume_reads_the_adam_state_torch_optim_wrote(walk_short):
     cfg = TrainConfig(optimizer="adam", lr_schedule="constant", **TINY)
     half = train([walk_short], cfg.replace(steps=20))
     tr = Trainer(AEDMP, prepare([walk_short], cfg), cfg, no_progress, half)
-    assert float(tr.opt.state[tr.params.flat]["step"]) == 20
+    assert float(tr.opt.state["step"]) == 20
     params = tr.params.params
     ref = torch.optim.Adam([torch.nn.Parameter(p.detach().clone()) for p in params], lr=cfg.lr)
     for i, p in enumerate(ref.param_groups[0]["params"]):

@@ -1,4 +1,4 @@
-"""The flat-parameter optimisers: Adam equals torch.optim.Adam, L-BFGS against the two-loop recursion and known minima."""
+"""The flat-parameter optimisers: Adam and Adadelta equal torch.optim's, L-BFGS against the two-loop recursion and known minima."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from mocapdmp.core import DataError
-from mocapdmp.models.training.optim import LBFGS, FlatParams
+from mocapdmp.models.training.optim import LBFGS, FlatParams, TorchStep
 
 
 def small_net(seed: int = 0, dtype: torch.dtype = torch.float32) -> torch.nn.Sequential:
@@ -46,15 +46,16 @@ def test_flat_params_are_views_and_gradients_accumulate_in_place():
         flat.from_per_param(arrays, ["exp_avg_sq"])
 
 
-@pytest.mark.parametrize("lr", [1e-3, 1e-2])
-def test_torch_adam_on_the_flat_vector_equals_it_on_each_tensor(lr):
-    """Training runs torch.optim.Adam on FlatParams' one vector: the same steps, and its state in torch's per-tensor layout."""
-    ours, theirs = small_net(1), small_net(1)
+@pytest.mark.parametrize(("method", "lr"), [("adam", 1e-3), ("adam", 1e-2), ("adadelta", 0.1), ("adadelta", 1.0)])
+@pytest.mark.parametrize("dtype", [torch.float32, torch.float64])
+def test_torch_step_on_the_flat_vector_equals_torch_optim_on_each_tensor(method, lr, dtype):
+    """Training's TorchStep (torch's update functions on FlatParams' one vector) equals torch.optim's class on each tensor: the same steps, and its state in torch's per-tensor layout."""
+    ours, theirs = small_net(1, dtype), small_net(1, dtype)
     flat = FlatParams(list(ours.parameters()))
     flat.flat.grad = flat.grad
-    opt = torch.optim.Adam([flat.flat], lr=lr)
-    ref = torch.optim.Adam(theirs.parameters(), lr=lr)
-    x = torch.randn(16, 4, generator=torch.Generator().manual_seed(2))
+    opt = TorchStep(flat.flat, method, lr)
+    ref = (torch.optim.Adam if method == "adam" else torch.optim.Adadelta)(theirs.parameters(), lr=lr)
+    x = torch.randn(16, 4, generator=torch.Generator().manual_seed(2)).to(dtype)
     for _ in range(50):
         flat.zero_grad()
         ours(x).sin().sum().backward()
@@ -62,14 +63,43 @@ def test_torch_adam_on_the_flat_vector_equals_it_on_each_tensor(lr):
         ref.zero_grad()
         theirs(x).sin().sum().backward()
         ref.step()
+    tol = {"rtol": 1e-5, "atol": 1e-6} if dtype == torch.float32 else {"rtol": 1e-12, "atol": 1e-14}
     for a, b in zip(ours.parameters(), theirs.parameters()):
-        torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
-    arrays = flat.per_param(dict(opt.state[flat.flat]))
+        torch.testing.assert_close(a, b, **tol)
+    arrays = flat.per_param(opt.state)
+    keys = ("exp_avg", "exp_avg_sq") if method == "adam" else ("square_avg", "acc_delta")
     for i, p in enumerate(theirs.parameters()):
         st = ref.state[p]
-        np.testing.assert_allclose(arrays[f"{i}.exp_avg"], st["exp_avg"].numpy(), rtol=1e-5, atol=1e-8)
-        np.testing.assert_allclose(arrays[f"{i}.exp_avg_sq"], st["exp_avg_sq"].numpy(), rtol=1e-5, atol=1e-10)
+        assert set(st) == {"step", *keys}
+        for key in keys:
+            np.testing.assert_allclose(arrays[f"{i}.{key}"], st[key].numpy(), rtol=1e-5, atol=1e-10)
         assert float(arrays[f"{i}.step"]) == float(st["step"]) == 50
+        assert opt.state["step"].dtype == st["step"].dtype
+
+
+def test_torch_step_needs_a_gradient_and_a_known_method():
+    t = torch.zeros(3)
+    with pytest.raises(ValueError, match="unknown method"):
+        TorchStep(t, "sgd", 0.1)
+    with pytest.raises(ValueError, match="no gradient"):
+        TorchStep(t, "adam", 0.1).step()
+
+
+def test_training_adam_does_not_import_the_compiler():
+    """Constructing torch.optim.Adam imports torch._dynamo (1.6 s of a command's start-up); training's steps do not."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, torch\n"
+        "from mocapdmp.models.training.optim import TorchStep\n"
+        "p = torch.zeros(4, requires_grad=True); p.grad = torch.ones(4)\n"
+        "s = TorchStep(p, 'adam', 0.1); s.step(); TorchStep(p, 'adadelta', 0.1).step()\n"
+        "assert float(p[0]) < 0, p\n"
+        "print('torch._dynamo' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
 
 
 def two_loop(g: np.ndarray, S: list[np.ndarray], Y: list[np.ndarray]) -> np.ndarray:

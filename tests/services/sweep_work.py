@@ -41,6 +41,13 @@ def slow(shared, cell):  # type: ignore[no-untyped-def]
     return {"m": float(cell.fold)}
 
 
+def held_from_fold_2(shared, cell):  # type: ignore[no-untyped-def]
+    """Folds 0 and 1 take ``shared`` seconds; from fold 2 on a cell waits (up to 10 minutes) for the test's Ctrl-C,
+    so the interrupt always lands in a cell, however slowly a busy machine lets the test see the first two."""
+    time.sleep(shared if cell.fold < 2 else 600.0)
+    return {"m": float(cell.fold)}
+
+
 TRIALS = ((2, "walk"), (3, "walk"), (4, "walk"), (17, "run"), (19, "run"), (20, "run"))
 """Six CMU subject-35 trials at 30 fps: three walks, three runs (the sweep tests' dataset)."""
 

@@ -258,9 +258,9 @@ INTERRUPTED = """
 import sys
 sys.path.insert(0, sys.argv[2])
 from mocapdmp.services.sweep import Cell, run_cells
-from tests.services.sweep_work import slow
+from tests.services.sweep_work import held_from_fold_2
 cells = [Cell(params={}, fold=f, seed=0) for f in range(40)]
-run_cells(cells, slow, 0.1, workers=1, out=sys.argv[1])
+run_cells(cells, held_from_fold_2, 0.05, workers=1, out=sys.argv[1])
 """
 
 
@@ -283,7 +283,7 @@ def test_ctrl_c_keeps_the_finished_cells_and_a_rerun_reuses_them(tmp_path):
     _, stderr = proc.communicate(timeout=600)  # a hang guard, not a speed limit: it returns as soon as the sweep stops
     assert proc.returncode != 0 and "KeyboardInterrupt" in stderr
     kept = read_sweep(path).rows
-    assert 2 <= len(kept) < 40 and all(r.ok for r in kept)
+    assert len(kept) == 2 and all(r.ok for r in kept)
     assert [r.fold for r in kept] == list(range(len(kept)))
     again = run_cells([Cell(params={}, fold=f, seed=0) for f in range(40)], slow, 0.0, workers=0, out=path)
     assert again.reused == len(kept) and again.ran == 40 - len(kept)

@@ -55,7 +55,7 @@ from ..network import NetworkCodec, network_layers, network_options
 from ..periodic import label_rhythms, make_dmp
 from . import Trained
 from .movements import fit_movement
-from .optim import LBFGS, FlatParams
+from .optim import LBFGS, FlatParams, TorchStep
 from .threads import choose_threads, step_work, thread_limits
 
 if TYPE_CHECKING:
@@ -326,16 +326,14 @@ class Trainer:
         params = list(self.net.parameters()) + [p for layer in self.layers.values() for p in layer.parameters()]
         self.params = FlatParams(params)
         self.method = resolve_optimizer(config, data, variant.uses_layer)
-        self.opt: LBFGS | torch.optim.Optimizer
+        self.opt: LBFGS | TorchStep
         if self.method == "lbfgs":
             self.opt = LBFGS(self.params, memory=config.lbfgs_memory)
         else:
-            # torch's optimisers on the one flat vector: a step is a few vector operations (benchmarks/adam.py
-            # measured a flat Adam of the project's own no faster than torch.optim.Adam here)
+            # torch's Adam and Adadelta updates on the one flat vector: a step is a few vector operations
+            # (benchmarks/adam.py measured a flat Adam of the project's own no faster than torch's here)
             self.params.flat.grad = self.params.grad
-            flat = [self.params.flat]
-            adam = self.method == "adam"
-            self.opt = torch.optim.Adam(flat, lr=config.lr) if adam else torch.optim.Adadelta(flat, lr=config.lr)
+            self.opt = TorchStep(self.params.flat, self.method, config.lr)
         if resume is not None and resume.training.optimizer_state and self.method != "lbfgs":
             load_optimizer_state(self.opt, self.params, resume.training.optimizer_state)
         if config.lr_schedule not in LR_SCHEDULES:
@@ -406,12 +404,11 @@ class Trainer:
         accepted: dict[str, float] = {}
         try:
             for step in range(start + 1, total + 1):
-                if cfg.lr_schedule == "cosine" and self.method != "lbfgs":
+                if cfg.lr_schedule == "cosine" and isinstance(self.opt, TorchStep):
                     # decay to 1% of --lr over this run's steps
                     frac = (step - start - 1) / max(cfg.steps - 1, 1)
                     lr = cfg.lr * (0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * frac)))
-                    for group in self.opt.param_groups:
-                        group["lr"] = lr
+                    self.opt.lr = lr
                 terms = self.evaluate()
                 values = {k: float(v.detach()) for k, v in terms.items()}
                 if isinstance(self.opt, LBFGS):
@@ -466,7 +463,7 @@ class Trainer:
         return Trained(codec=codec, movements=movements, statistics=(self.mean, self.std), history=history, training=state)
 
 
-def optimizer_arrays(opt: LBFGS | torch.optim.Optimizer, params: FlatParams) -> dict[str, np.ndarray]:
+def optimizer_arrays(opt: LBFGS | TorchStep, params: FlatParams) -> dict[str, np.ndarray]:
     """An optimizer's state as arrays named ``{parameter index}.{key}`` (for an exact ``--resume``).
 
     The layout is torch.optim's per parameter tensor, whichever optimizer
@@ -474,17 +471,17 @@ def optimizer_arrays(opt: LBFGS | torch.optim.Optimizer, params: FlatParams) -> 
     """
     if isinstance(opt, LBFGS):
         return {}
-    state = opt.state[params.flat]
+    state = opt.state
     return params.per_param({k: v if torch.is_tensor(v) else torch.as_tensor(v) for k, v in state.items()})
 
 
-def load_optimizer_state(opt: torch.optim.Optimizer, params: FlatParams, arrays: dict[str, np.ndarray]) -> None:
+def load_optimizer_state(opt: TorchStep, params: FlatParams, arrays: dict[str, np.ndarray]) -> None:
     try:
         keys = sorted({name.partition(".")[2] for name in arrays})
         state = params.from_per_param(arrays, keys)
         if "step" in state:
             state["step"] = state["step"].to(torch.float32).cpu()
-        opt.state[params.flat] = state
+        opt.state = state
     except (ValueError, KeyError, RuntimeError) as exc:
         raise DataError(f"--resume: the stored optimizer state does not fit ({exc})") from None
 

@@ -4,9 +4,12 @@ The training loop's parameters (the autoencoder's, and learned DMP weights)
 are made views into one flat float tensor (:class:`FlatParams`), so an
 optimiser step is a handful of vector operations instead of a handful per
 parameter tensor, and L-BFGS sees the vector it works on. Adam and
-Adadelta are torch.optim's, on that one tensor (benchmarks/adam.py: an Adam
-of the project's own was no faster); their state is stored per parameter
-tensor (:meth:`FlatParams.per_param`), torch's layout.
+Adadelta are torch.optim's update functions (``torch.optim.adam.adam``,
+``torch.optim.adadelta.adadelta``, what ``torch.optim.Adam.step`` and
+``Adadelta.step`` call) on that one tensor, driven by :class:`TorchStep`
+(benchmarks/adam.py: an Adam of the project's own was no faster); their
+state is stored per parameter tensor (:meth:`FlatParams.per_param`),
+torch's layout.
 
 Every optimiser takes one *step* per loss-and-gradient evaluation, the
 unit of work, so ``--steps`` bounds the work the same way for each:
@@ -90,6 +93,57 @@ class FlatParams:
             flat = np.concatenate([np.asarray(p).reshape(-1) for p in pieces])
             out[key] = torch.as_tensor(flat, dtype=self.flat.dtype, device=self.flat.device)
         return out
+
+
+class TorchStep:
+    """torch.optim's Adam or Adadelta update on one flat tensor, without the ``torch.optim.Optimizer`` class.
+
+    The steps are torch's own functions with torch's defaults, so they equal
+    ``torch.optim.Adam(lr=...)`` and ``torch.optim.Adadelta(lr=...)``
+    step for step (tested). The class is left out because constructing it
+    imports ``torch._dynamo`` (its ``add_param_group`` is wrapped in
+    ``torch._disable_dynamo``), 1.6 s of every training command's start-up
+    on a 2-core machine for a compiler training never uses. ``state`` holds
+    torch's state keys (``step``, ``exp_avg``, ``exp_avg_sq``; Adadelta:
+    ``step``, ``square_avg``, ``acc_delta``) and ``lr`` is read at each step.
+    """
+
+    METHODS = ("adam", "adadelta")
+
+    def __init__(self, flat: torch.Tensor, method: str, lr: float) -> None:
+        if method not in self.METHODS:
+            raise ValueError(f"unknown method {method!r}, expected one of {self.METHODS}")
+        self.flat = flat
+        self.method = method
+        self.lr = float(lr)
+        self.state: dict[str, torch.Tensor] = {}
+
+    def _init_state(self) -> None:
+        keys = ("exp_avg", "exp_avg_sq") if self.method == "adam" else ("square_avg", "acc_delta")
+        # as torch.optim does without capturable or fused: a CPU scalar of torch's scalar dtype
+        scalar = torch.float64 if torch.get_default_dtype() == torch.float64 else torch.float32
+        self.state = {"step": torch.tensor(0.0, dtype=scalar)}
+        self.state.update({k: torch.zeros_like(self.flat, memory_format=torch.preserve_format) for k in keys})
+
+    @torch.no_grad()
+    def step(self) -> None:
+        """One update of ``flat`` from ``flat.grad``."""
+        from torch.optim.adadelta import adadelta
+        from torch.optim.adam import adam
+
+        if self.flat.grad is None:
+            raise ValueError("the flat tensor has no gradient")
+        if not self.state:
+            self._init_state()
+        common = dict(foreach=None, capturable=False, differentiable=False, maximize=False, has_complex=False)
+        s = self.state
+        if self.method == "adam":
+            adam([self.flat], [self.flat.grad], [s["exp_avg"]], [s["exp_avg_sq"]], [], [s["step"]], **common,
+                 fused=None, grad_scale=None, found_inf=None, amsgrad=False, beta1=0.9, beta2=0.999, lr=self.lr,
+                 weight_decay=0.0, eps=1e-8, decoupled_weight_decay=False)  # fmt: skip
+        else:
+            adadelta([self.flat], [self.flat.grad], [s["square_avg"]], [s["acc_delta"]], [s["step"]], **common,
+                     lr=self.lr, rho=0.9, eps=1e-6, weight_decay=0.0)  # fmt: skip
 
 
 class LBFGS:
@@ -246,4 +300,4 @@ class LBFGS:
             self.params.flat.copy_(self.x)
 
 
-__all__ = ["Adam", "FlatParams", "LBFGS"]
+__all__ = ["FlatParams", "LBFGS", "TorchStep"]
