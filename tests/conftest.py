@@ -45,6 +45,30 @@ def _fair_share_threads() -> None:
 
 _fair_share_threads()
 
+
+def _compile_the_package() -> None:
+    """Byte-compile mocapdmp's sources once, as an installed package has them, so that each command a test starts reads them.
+
+    ``pip install`` byte-compiles a package, but an editable install leaves
+    its source tree to Python, and a machine with ``PYTHONDONTWRITEBYTECODE``
+    set (CI's) never writes the caches: then every ``mocapdmp`` process the
+    suite starts (each command of the documents and examples, the process
+    tests) compiled every module it imported again, about 1 s a command on 2
+    cores. :mod:`compileall` writes the ``__pycache__`` files (gitignored)
+    whatever that variable says, and skips those already up to date.
+    """
+    import compileall
+    import importlib.util
+
+    spec = importlib.util.find_spec("mocapdmp")
+    if spec is None or not spec.submodule_search_locations:
+        return
+    for folder in spec.submodule_search_locations:
+        compileall.compile_dir(folder, quiet=2, workers=1)
+
+
+_compile_the_package()
+
 from .helpers import COLLECTED, DATA, ROOT, RUN_TRIALS, WALK_TRIALS
 
 

@@ -84,10 +84,21 @@ def plot_forcing(axes: Sequence[Any], fps: float, target: np.ndarray, learned: n
 
 
 def plot_latent(fig, latents: Mapping[str, np.ndarray], title: str) -> None:  # type: ignore[no-untyped-def]
-    """Scatter-plot matrix of the latent dimensions, coloured by movement (Figures 3.12, 3.13)."""
+    """Scatter-plot matrix of the latent dimensions, coloured by movement (Figures 3.12, 3.13).
+
+    Each column shares its x axis (dimension ``j``) and the off-diagonal
+    panels of a row their y axis (dimension ``i``; the diagonal holds a
+    histogram, counts on its own y axis); tick labels only on the outer
+    panels (none on the histogram of the first row), and a fixed layout instead of the constrained one (which
+    measured every one of the K x K panels' labels: 2/3 of the figure's
+    time at K = 8): make ``fig`` with ``layout=None``.
+    """
     K = next(iter(latents.values())).shape[1]
-    axes = fig.subplots(K, K, squeeze=False)
+    axes = fig.subplots(K, K, squeeze=False, sharex="col")
     for i in range(K):
+        row = [axes[i][j] for j in range(K) if j != i]
+        for ax in row[1:]:
+            ax.sharey(row[0])
         for j in range(K):
             ax = axes[i][j]
             for c, (label, z) in enumerate(latents.items()):
@@ -95,12 +106,13 @@ def plot_latent(fig, latents: Mapping[str, np.ndarray], title: str) -> None:  # 
                     ax.hist(z[:, i], bins=20, alpha=0.5, color=COLOURS[c % len(COLOURS)], label=label)
                 else:
                     ax.scatter(z[:, j], z[:, i], s=3, alpha=0.6, color=COLOURS[c % len(COLOURS)], label=label)
+            ax.tick_params(labelsize=5, labelbottom=i == K - 1, labelleft=j == 0 and i > 0)
             if i == K - 1:
                 ax.set_xlabel(f"z{j + 1}")
             if j == 0:
                 ax.set_ylabel(f"z{i + 1}")
-            ax.tick_params(labelsize=5)
     axes[0][min(1, K - 1)].legend(fontsize=6, markerscale=3)
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.08, top=0.93, wspace=0.08, hspace=0.08)
     fig.suptitle(title)
 
 

@@ -184,7 +184,7 @@ def _latent(req: PlotRequest):  # type: ignore[no-untyped-def]
     if K > 8:
         latents = {k: v[:, :8] for k, v in latents.items()}
         K = 8
-    fig = new_figure(1.6 * K + 1, 1.6 * K + 1)
+    fig = new_figure(1.6 * K + 1, 1.6 * K + 1, layout=None)
     plot_latent(fig, latents, f"latent space of {req.model_name} ({req.model.kind}), by movement")
     return fig
 
