@@ -8,7 +8,11 @@ CMU one (``MOCAPDMP_CMU_URL``). The two set-up commands of the
 README (``pip install ...``) are CI's own job and are not rerun here.
 Trainings are bounded to a few steps (``MOCAPDMP_MAX_STEPS``): this
 checks that the commands work as written; how well they train is
-benchmarks/' job.
+benchmarks/' job. The ``mocapdmp`` that bash finds runs each command's
+``main()`` in a fork of a warm process that has imported the third-party
+libraries once (tests/forkserver.py: most of these commands' time on 2
+cores was those imports); the rest of the suite checks the real console
+script and real processes.
 """
 
 from __future__ import annotations
@@ -19,11 +23,13 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
 import pytest
 
+from . import forkserver
 from .helpers import ROOT
 
 DOCUMENTS = ["README.md", "docs/guide.md"]
@@ -109,13 +115,53 @@ def mirror(cmu35):
     server.shutdown()
 
 
+@pytest.fixture(scope="session")
+def warm_mocapdmp():
+    """``(folder, socket)``: a folder with the fork server's ``mocapdmp`` client, and the running server's socket."""
+    with tempfile.TemporaryDirectory(prefix="mocapdmp-fs-") as folder:  # short: a socket path has at most 107 bytes
+        sock = Path(folder) / "s"
+        bin_dir = Path(folder) / "bin"
+        forkserver.install_client(bin_dir)
+        with forkserver.serve(sock, dict(os.environ)):
+            yield bin_dir, sock
+
+
+def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_path):
+    """The fork server's client: arguments, working folder, environment, standard streams and exit status pass through."""
+    bin_dir, sock = warm_mocapdmp
+    env = {**os.environ, forkserver.SOCKET_ENV: str(sock), "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
+    ok = subprocess.run(["bash", "-c", "mocapdmp --version > v.txt"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "v.txt").read_text().startswith("mocapdmp ")
+    bad = subprocess.run(["bash", "-c", "mocapdmp info no-such.h5"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert bad.returncode == 1 and "no-such.h5" in bad.stderr and "Traceback" not in bad.stderr
+    usage = subprocess.run(["bash", "-c", "mocapdmp train"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert usage.returncode == 2, usage.stderr
+    piped = subprocess.run(["bash", "-c", "echo nonsense | mocapdmp info -"], cwd=tmp_path, env=env, capture_output=True,
+                           text=True)  # fmt: skip
+    assert piped.returncode in (1, 2) and piped.stderr
+
+
 @pytest.mark.parametrize("doc", DOCUMENTS)
-def test_every_command_runs(doc, cmu35, bandai1, mirror, tmp_path):
+def test_every_command_runs(doc, cmu35, bandai1, mirror, warm_mocapdmp, tmp_path):
     (tmp_path / "cmu35").symlink_to(cmu35)
     (tmp_path / "bandai1").symlink_to(bandai1)
-    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30"}
-    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    bin_dir, sock = warm_mocapdmp
+    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30",
+           forkserver.SOCKET_ENV: str(sock)}  # fmt: skip
+    env["PATH"] = os.pathsep.join([str(bin_dir), str(Path(sys.executable).parent), env.get("PATH", "")])
     for line, language, code in blocks(ROOT / doc):
         cmd = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]
         proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)
         assert proc.returncode == 0, f"{doc}, block at line {line} failed:\n{code}\n{proc.stderr[-3000:]}"
+        for name in redirected(code) if language == "bash" else []:  # what a command printed reached its file
+            assert (tmp_path / name).stat().st_size > 0, f"{doc}, block at line {line}: {name} is empty"
+
+
+def redirected(code: str) -> list[str]:
+    """The files a bash block sends standard output to (``> FILE``), outside comments."""
+    out = []
+    for ln in code.splitlines():
+        ln = ln.split(" #", 1)[0]
+        out += re.findall(r"(?<![0-9&>])>\s*([\w.\-/]+)", ln)
+    return out
