@@ -117,6 +117,25 @@ def bandai1() -> Path:
 
 
 @pytest.fixture(scope="session")
+def warm_mocapdmp():
+    """``(folder, socket)``: a folder with the fork server's clients (``mocapdmp``, ``python-script``) and its socket.
+
+    tests/forkserver.py: the document and example tests run their commands
+    in forks of one warm process per test worker.
+    """
+    import tempfile
+
+    from . import forkserver
+
+    with tempfile.TemporaryDirectory(prefix="mocapdmp-fs-") as folder:  # short: a socket path has at most 107 bytes
+        sock = Path(folder) / "s"
+        bin_dir = Path(folder) / "bin"
+        forkserver.install_client(bin_dir)
+        with forkserver.serve(sock, dict(os.environ)):
+            yield bin_dir, sock
+
+
+@pytest.fixture(scope="session")
 def cmu35_skeleton(cmu35: Path):  # type: ignore[no-untyped-def]
     from mocapdmp.io import read_asf
 

@@ -1,4 +1,4 @@
-"""A warm process that runs ``mocapdmp`` commands for the document tests: the command's own ``main()``, in a fork.
+"""A warm process that runs ``mocapdmp`` commands (and example scripts) for the document and example tests, in forks.
 
 test_docs.py runs every command of README.md and docs/guide.md as written,
 in bash; about a hundred commands, and most of their time on 2 cores was
@@ -9,9 +9,10 @@ each command imports the package and reads its environment afresh, as a
 new process does) and then, for each command, forks: the child takes the
 caller's working folder, environment, standard input, output and error
 (passed as file descriptors), runs ``mocapdmp.cli.main`` with its
-arguments, and sends back its exit status. The ``mocapdmp`` that bash
-finds on PATH (:func:`install_client`) is a small client that hands its
-arguments and descriptors to the server and exits with that status.
+arguments (or an example script as ``__main__``), and sends back its exit
+status. The ``mocapdmp`` that bash finds on PATH (:func:`install_client`)
+is a small client that hands its arguments and descriptors to the server
+and exits with that status.
 
 What the fork does not reproduce, the rest of the suite checks with real
 processes: the installed console script (tests/cli/test_processes.py,
@@ -45,11 +46,12 @@ WARM = ("numpy", "scipy.linalg", "scipy.optimize", "scipy.interpolate", "scipy.s
 SOCKET_ENV = "MOCAPDMP_TEST_FORKSERVER"
 
 CLIENT = '''#!{python} -S
-# mocapdmp, as the document tests run it: the command runs in a fork of the warm server (tests/forkserver.py).
+# {name}, as the document and example tests run it: it runs in a fork of the warm server (tests/forkserver.py).
 import json, os, socket, struct, sys
 conn = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
 conn.connect(os.environ["{env}"])
-header = json.dumps({{"argv": sys.argv[1:], "cwd": os.getcwd(), "env": dict(os.environ)}}).encode()
+request = {{"argv": sys.argv[1:], "cwd": os.getcwd(), "env": dict(os.environ), "script": {script}}}
+header = json.dumps(request).encode()
 socket.send_fds(conn, [struct.pack("!I", len(header)) + header], [0, 1, 2])
 status = b""
 while len(status) < 4:
@@ -63,12 +65,18 @@ sys.exit(struct.unpack("!i", status)[0])
 
 
 def install_client(folder: Path) -> Path:
-    """Write the ``mocapdmp`` client into ``folder`` (put it first on PATH); returns its path."""
+    """Write the clients into ``folder``: ``mocapdmp`` (put the folder first on PATH) and ``python-script``.
+
+    ``python-script SCRIPT ARGS`` runs a Python script as ``python SCRIPT
+    ARGS`` would (``__main__``, its folder first on ``sys.path``). Returns
+    the folder.
+    """
     folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "mocapdmp"
-    path.write_text(CLIENT.format(python=sys.executable, env=SOCKET_ENV))
-    path.chmod(0o755)
-    return path
+    for name, script in (("mocapdmp", "False"), ("python-script", "True")):
+        path = folder / name
+        path.write_text(CLIENT.format(python=sys.executable, env=SOCKET_ENV, name=name, script=script))
+        path.chmod(0o755)
+    return folder
 
 
 @contextmanager
@@ -123,11 +131,18 @@ def _run_command(conn: socket.socket, request: dict, fds: list[int]) -> None:
         sys.stdout = io.TextIOWrapper(open(1, "wb", closefd=False), encoding="utf-8", line_buffering=os.isatty(1))
         sys.stderr = io.TextIOWrapper(open(2, "wb", closefd=False), encoding="utf-8", errors="backslashreplace",
                                       line_buffering=True)  # fmt: skip
-        sys.argv = ["mocapdmp", *request["argv"]]
-        from mocapdmp.cli import main
-
         try:
-            main()
+            if request.get("script"):
+                import runpy
+
+                sys.argv = list(request["argv"])
+                sys.path.insert(0, str(Path(sys.argv[0]).resolve().parent))
+                runpy.run_path(sys.argv[0], run_name="__main__")
+            else:
+                sys.argv = ["mocapdmp", *request["argv"]]
+                from mocapdmp.cli import main
+
+                main()
             code = 0
         except SystemExit as exc:
             if exc.code is None or isinstance(exc.code, int):

@@ -23,7 +23,6 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
 import threading
 from pathlib import Path
 
@@ -113,17 +112,6 @@ def mirror(cmu35):
     thread.start()
     yield f"http://127.0.0.1:{server.server_address[1]}"
     server.shutdown()
-
-
-@pytest.fixture(scope="session")
-def warm_mocapdmp():
-    """``(folder, socket)``: a folder with the fork server's ``mocapdmp`` client, and the running server's socket."""
-    with tempfile.TemporaryDirectory(prefix="mocapdmp-fs-") as folder:  # short: a socket path has at most 107 bytes
-        sock = Path(folder) / "s"
-        bin_dir = Path(folder) / "bin"
-        forkserver.install_client(bin_dir)
-        with forkserver.serve(sock, dict(os.environ)):
-            yield bin_dir, sock
 
 
 def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_path):

@@ -1,12 +1,18 @@
-"""Every example runs (small settings, on the shared CMU data)."""
+"""Every example runs (small settings, on the shared CMU data).
+
+Each runs as ``python SCRIPT ARGS`` would, in a fork of the warm process
+the document tests use (tests/forkserver.py: the examples' time on 2 cores
+was mostly importing torch and the rest again).
+"""
 
 from __future__ import annotations
 
+import os
 import subprocess
-import sys
 
 import pytest
 
+from . import forkserver
 from .helpers import ROOT
 
 
@@ -18,12 +24,13 @@ from .helpers import ROOT
         ("interpolate_render.py", ["--steps", "20", "--frames", "20"]),
     ],
 )
-def test_example_runs(cmu35, tmp_path, script, extra):
+def test_example_runs(cmu35, tmp_path, warm_mocapdmp, script, extra):
+    bin_dir, sock = warm_mocapdmp
     out = tmp_path / ("x.amc" if script == "reconstruct_leg.py" else "out")
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
+        [str(bin_dir / "python-script"), str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
          "--fps", "30", "--out", str(out), *extra],  # fmt: skip
-        capture_output=True, text=True, cwd=tmp_path,
+        capture_output=True, text=True, cwd=tmp_path, env={**os.environ, forkserver.SOCKET_ENV: str(sock)},
     )
     assert proc.returncode == 0, proc.stderr
     assert "wrote" in proc.stdout

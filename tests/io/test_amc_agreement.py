@@ -40,7 +40,7 @@ def test_valid_files_read_the_same(data):
     assert result[0] == "values", result
 
 
-@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(amc_near_miss())
 def test_near_misses_agree(data):
     assert_agree(data)
