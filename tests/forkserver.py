@@ -85,7 +85,7 @@ def serve(socket_path: Path, env: dict[str, str]) -> Iterator[None]:
     root = Path(__file__).resolve().parents[1]
     proc = subprocess.Popen([sys.executable, "-m", "tests.forkserver", str(socket_path)], cwd=root, env=env,
                             stdin=subprocess.DEVNULL)  # fmt: skip
-    try:
+    try:  # stopped with SIGTERM and waited for, so that its CPU time and its commands' count in the caller's
         deadline = time.monotonic() + 600  # a hang guard: it is ready as soon as its imports are done
         while not socket_path.exists():
             if proc.poll() is not None:
@@ -175,7 +175,16 @@ def main(socket_path: str) -> None:
 
     for name in WARM:
         importlib.import_module(name)
-    signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # the children reap themselves
+    def reap(signum: int, frame: object) -> None:
+        # each finished command waited for, so that its CPU time counts in this process's children, and so in
+        # the suite's (benchmarks/suite_time.py reads it)
+        try:
+            while os.waitpid(-1, os.WNOHANG)[0]:
+                pass
+        except ChildProcessError:
+            pass
+
+    signal.signal(signal.SIGCHLD, reap)
     listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     partial = socket_path + ".tmp"
     listener.bind(partial)
