@@ -86,7 +86,7 @@ def test_torch_step_needs_a_gradient_and_a_known_method():
 
 
 def test_training_adam_does_not_import_the_compiler():
-    """Constructing torch.optim.Adam imports torch._dynamo (1.6 s of a command's start-up); training's steps do not."""
+    """Constructing torch.optim.Adam imports torch._dynamo (about 1 s of a command's start-up, benchmarks/adam.py); training's steps do not."""
     import subprocess
     import sys
 

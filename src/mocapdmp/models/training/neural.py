@@ -404,7 +404,7 @@ class Trainer:
         accepted: dict[str, float] = {}
         try:
             for step in range(start + 1, total + 1):
-                if cfg.lr_schedule == "cosine" and isinstance(self.opt, TorchStep):
+                if cfg.lr_schedule == "cosine" and not isinstance(self.opt, LBFGS):
                     # decay to 1% of --lr over this run's steps
                     frac = (step - start - 1) / max(cfg.steps - 1, 1)
                     lr = cfg.lr * (0.01 + 0.99 * 0.5 * (1.0 + np.cos(np.pi * frac)))

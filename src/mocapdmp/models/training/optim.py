@@ -102,8 +102,9 @@ class TorchStep:
     ``torch.optim.Adam(lr=...)`` and ``torch.optim.Adadelta(lr=...)``
     step for step (tested). The class is left out because constructing it
     imports ``torch._dynamo`` (its ``add_param_group`` is wrapped in
-    ``torch._disable_dynamo``), 1.6 s of every training command's start-up
-    on a 2-core machine for a compiler training never uses. ``state`` holds
+    ``torch._disable_dynamo``): a fresh process took 1.4 s to its first step
+    with the class, 0.3 s with this one, including this module's import
+    (benchmarks/adam.py, 2 cores), for a compiler training never uses. ``state`` holds
     torch's state keys (``step``, ``exp_avg``, ``exp_avg_sq``; Adadelta:
     ``step``, ``square_avg``, ``acc_delta``) and ``lr`` is read at each step.
     """
