@@ -16,6 +16,18 @@ COLLECTED = pytest.StashKey[set]()
 """``config.stash[COLLECTED]``: the node ids this run collected, before ``-k``, ``-m`` or ``--deselect`` (conftest.py)."""
 
 
+def as_from_a_terminal() -> None:
+    """In a test's child process before exec (``preexec_fn``): SIGINT at its default, as a command started from a terminal has it.
+
+    A suite started in the background by a shell without job control
+    inherits an ignored SIGINT, which the program rightly keeps ignored;
+    a test that sends Ctrl-C to a child would then wait for it in vain.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def all_cmu_amc(cmu35: Path) -> list[tuple[Path, float]]:
     """Every AMC file of the shared data with its frame rate."""
     files = [(cmu35 / "35_01.amc", 120.0)]

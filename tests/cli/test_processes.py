@@ -20,7 +20,7 @@ import pytest
 from mocapdmp.io import read_dataset
 from mocapdmp.io.atomic import writer_lock
 
-from ..helpers import ROOT
+from ..helpers import ROOT, as_from_a_terminal
 
 
 def big_amc(cmu35: Path, path: Path, copies: int) -> Path:
@@ -49,15 +49,6 @@ def cli(args: list[object], *, before: str = "", env: dict[str, str] | None = No
         [sys.executable, "-c", code, *map(str, args)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         text=True, env={**os.environ, **(env or {})}, preexec_fn=as_from_a_terminal,
     )  # fmt: skip
-
-
-def as_from_a_terminal() -> None:
-    """In the child before exec: SIGINT at its default, as a command started from a terminal has it.
-
-    A suite started in the background by a shell without job control
-    inherits an ignored SIGINT, which the program rightly keeps ignored.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def python_catches_sigint(proc: subprocess.Popen) -> None:

@@ -24,9 +24,8 @@ from mocapdmp.models import TrainConfig
 from mocapdmp.services import train
 from mocapdmp.services.models import save_model
 
-from ..helpers import ROOT
+from ..helpers import ROOT, as_from_a_terminal
 from .helpers import run, runner
-from .test_processes import as_from_a_terminal
 
 TIMEOUT = 30.0  # seconds a filled line may take to come back: a stream that waits for more input never answers
 

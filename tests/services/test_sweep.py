@@ -31,7 +31,7 @@ from mocapdmp.services.sweep import Cell, choose, make_folds, parse_grid, parse_
 from mocapdmp.services.sweep.engines import ATTEMPTS, LocalEngine
 from mocapdmp.services.sweep.spec import parse_metrics, parse_validation, style_of
 
-from ..helpers import ROOT
+from ..helpers import ROOT, as_from_a_terminal
 from .sweep_work import arithmetic, diverges, killed_once, slow
 
 def cells_of(values, folds=3, seeds=(0,)):  # type: ignore[no-untyped-def]
@@ -266,7 +266,8 @@ run_cells(cells, held_from_fold_2, 0.05, workers=1, out=sys.argv[1])
 
 def test_ctrl_c_keeps_the_finished_cells_and_a_rerun_reuses_them(tmp_path):
     path = tmp_path / "s.h5"
-    proc = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(path), str(ROOT)], stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-c", INTERRUPTED, str(path), str(ROOT)], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=as_from_a_terminal)  # fmt: skip
     deadline = time.monotonic() + 600  # a hang guard: the loop leaves as soon as two cells are written
     done = 0
     while time.monotonic() < deadline and proc.poll() is None:
