@@ -41,7 +41,8 @@ WALKS = range(7, 13)
 RUNS = (24, 25, 26)
 TRIED = [{}, {"root": 10.0}, {"root": 30.0}, {"root": 100.0}, {"smooth": 10.0}, {"smooth": 100.0},
          {"residual_smooth": 3000.0}, {"slide": 1.0}, {"rest": 0.3}, {"data": 3.0}, {"root": 10.0, "slide": 1.0},
-         {"root": 30.0, "slide": 1.0}, {"root": 10.0, "root_speed": 0.1}, {"root": 30.0, "root_speed": 0.1}, {"root": 3.0}, {"root": 5.0}, {"root": 3.0, "slide": 1.0}]  # fmt: skip
+         {"root": 30.0, "slide": 1.0}, {"root": 10.0, "root_speed": 0.1}, {"root": 30.0, "root_speed": 0.1}, {"root": 3.0}, {"root": 5.0}, {"root": 3.0, "slide": 1.0},
+         {"root": 3.0, "slide": 1.0, "limits": 10000.0}]  # fmt: skip
 """Each a change from the weights the constraints issue chose (``{}``: those), in the order they were tried."""
 
 
@@ -73,7 +74,7 @@ def main() -> None:
         allowance[label] = 1.25 * src + 0.02
         rows.append([f"source {label}s", label, f"{src:.3f}", f"{np.mean([x.residual_torque_mean_bwh for x in d]):.3f}",
                      f"{np.mean([x.com_residual_mean_bw for x in d]):.3f}", "-", "-", "-", "-", "-"])  # fmt: skip
-    issue22 = ConstraintWeights(root=1.0, slide=3.0)  # the weights before this choice (issue 22)
+    issue22 = ConstraintWeights(root=1.0, slide=3.0, limits=100.0)  # the weights before this choice (issue 22)
     scored = []
     for change in [None, *TRIED]:
         score, ok = [], True
@@ -120,8 +121,11 @@ def main() -> None:
         f"{best[0]:.2f}): {best[1]}. Most of the gain is the smoothness of the root's correction (the weight "
         "on its second difference): a root moved to keep the feet planted with little regard to its acceleration "
         "asks forces of it that no floor contact supplies; a softer slide term lets the planted feet give a little "
-        "(skating still within 0.25 m/s) for a smoother body. These are the constraints' defaults "
-        "(`ConstraintWeights`).",
+        "(skating still within 0.25 m/s) for a smoother body. The constraints' defaults (`ConstraintWeights`): "
+        f"root={ConstraintWeights().root:g}, slide={ConstraintWeights().slide:g}, and limits="
+        f"{ConstraintWeights().limits:g} (the grid above ran at limits=100): the joint limits are meant as hard, "
+        "and at 100 the quadratic penalty left a walk-to-run transition of the physics section's model a third of "
+        "a degree beyond a limit; the last row is that setting on this model.",
     ])  # fmt: skip
     print(body_text)
     if not args.no_write:

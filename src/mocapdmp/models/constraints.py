@@ -96,7 +96,11 @@ class ConstraintWeights:
 
     ``root`` and ``slide`` were chosen by the dynamics of generated walks and
     runs (MuJoCo's root residual, every kinematic check kept) on a model of
-    trials no benchmark reports: ``benchmarks/tune_constraints.py``.
+    trials no benchmark reports: ``benchmarks/tune_constraints.py``. The
+    joint limits are meant as hard: at ``limits=100`` the quadratic penalty
+    left a walk-to-run transition 0.35 degrees beyond rfemur.rx's limit in
+    one frame (docs/benchmarks.md, physics); at 10000 it holds, and on the
+    tuning model every check is as it was (tune_constraints.py's last row).
     """
 
     data: float = 1.0
@@ -105,7 +109,7 @@ class ConstraintWeights:
     slide: float = 1.0
     slide_tolerance: float = SLIDE_TOLERANCE
     skim: float = 1.0
-    limits: float = 100.0
+    limits: float = 10000.0
     steps: float = 100.0
     smooth: float = 1.0
     root: float = 3.0
