@@ -96,11 +96,15 @@ class ConstraintWeights:
 
     ``root`` and ``slide`` were chosen by the dynamics of generated walks and
     runs (MuJoCo's root residual, every kinematic check kept) on a model of
-    trials no benchmark reports: ``benchmarks/tune_constraints.py``. The
-    joint limits are meant as hard: at ``limits=100`` the quadratic penalty
-    left a walk-to-run transition 0.35 degrees beyond rfemur.rx's limit in
-    one frame (docs/benchmarks.md, physics); at 10000 it holds, and on the
-    tuning model every check is as it was (tune_constraints.py's last row).
+    trials no benchmark reports: ``benchmarks/tune_constraints.py``. An
+    ASF skeleton's joint limits are the joints' declared ranges, meant as
+    hard (``limits``): at 100 the quadratic penalty left a walk-to-run
+    transition 0.35 degrees beyond rfemur.rx's limit in one frame
+    (docs/benchmarks.md, physics); at 10000 it holds, and on the tuning
+    model every check is as it was (tune_constraints.py's last row). BVH
+    has no joint limits: a BVH model's coded rotations keep their training
+    range plus a margin, a statistical bound held as softly as before
+    (``training_range``).
     """
 
     data: float = 1.0
@@ -110,6 +114,7 @@ class ConstraintWeights:
     slide_tolerance: float = SLIDE_TOLERANCE
     skim: float = 1.0
     limits: float = 10000.0
+    training_range: float = 100.0
     steps: float = 100.0
     smooth: float = 1.0
     root: float = 3.0
@@ -272,6 +277,7 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
     std = std[mcols]
     low, high = _limits(model, baseline, mcols)
     low, high = low[mcols], high[mcols]
+    w_limits = weights.limits if model.coding is None else weights.training_range  # ASF: joint limits; BVH: ranges
     max_step = _max_steps(model, baseline, scene.fps)[mcols]
     mpu = baseline.metres_per_unit
     up, hor = baseline.up, baseline.horizontal
@@ -344,8 +350,8 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
                 G[:-1, :, up] += gh * near[1:] * dnear[:-1] * mpu
         # joint limits
         over, under = np.maximum(X - high, 0.0), np.minimum(X - low, 0.0)
-        loss += w.limits * float(np.sum(over**2 + under**2)) / (T * C)
-        gX += 2.0 * w.limits * (over + under) / (T * C)
+        loss += w_limits * float(np.sum(over**2 + under**2)) / (T * C)
+        gX += 2.0 * w_limits * (over + under) / (T * C)
         # no step between frames larger than the training motions'
         if T > 1:
             dX = np.diff(X, axis=0)
