@@ -120,13 +120,19 @@ def bandai1() -> Path:
 def warm_mocapdmp():
     """``(folder, socket)``: a folder with the fork server's clients (``mocapdmp``, ``python-script``) and its socket.
 
+    None where there is no ``fork`` (Windows): the tests then start real processes.
+
     tests/forkserver.py: the document and example tests run their commands
     in forks of one warm process per test worker.
     """
+    import socket
     import tempfile
 
     from . import forkserver
 
+    if not (hasattr(os, "fork") and hasattr(socket, "send_fds")):  # Windows: the commands run as real processes
+        yield None
+        return
     with tempfile.TemporaryDirectory(prefix="mocapdmp-fs-") as folder:  # short: a socket path has at most 107 bytes
         sock = Path(folder) / "s"
         bin_dir = Path(folder) / "bin"

@@ -116,6 +116,8 @@ def mirror(cmu35):
 
 def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_path):
     """The fork server's client: arguments, working folder, environment, standard streams and exit status pass through."""
+    if warm_mocapdmp is None:
+        pytest.skip("no fork on this platform: the documents' commands run as real processes")
     bin_dir, sock = warm_mocapdmp
     env = {**os.environ, forkserver.SOCKET_ENV: str(sock), "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
     ok = subprocess.run(["bash", "-c", "mocapdmp --version > v.txt"], cwd=tmp_path, env=env, capture_output=True, text=True)
@@ -134,10 +136,13 @@ def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_p
 def test_every_command_runs(doc, cmu35, bandai1, mirror, warm_mocapdmp, tmp_path):
     (tmp_path / "cmu35").symlink_to(cmu35)
     (tmp_path / "bandai1").symlink_to(bandai1)
-    bin_dir, sock = warm_mocapdmp
-    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30",
-           forkserver.SOCKET_ENV: str(sock)}  # fmt: skip
-    env["PATH"] = os.pathsep.join([str(bin_dir), str(Path(sys.executable).parent), env.get("PATH", "")])
+    env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30"}
+    first = [str(Path(sys.executable).parent)]
+    if warm_mocapdmp is not None:
+        bin_dir, sock = warm_mocapdmp
+        env[forkserver.SOCKET_ENV] = str(sock)
+        first.insert(0, str(bin_dir))
+    env["PATH"] = os.pathsep.join([*first, env.get("PATH", "")])
     for line, language, code in blocks(ROOT / doc):
         cmd = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]
         proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)

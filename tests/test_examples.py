@@ -2,13 +2,15 @@
 
 Each runs as ``python SCRIPT ARGS`` would, in a fork of the warm process
 the document tests use (tests/forkserver.py: the examples' time on 2 cores
-was mostly importing torch and the rest again).
+was mostly importing torch and the rest again); where there is no fork, in
+a process of its own.
 """
 
 from __future__ import annotations
 
 import os
 import subprocess
+import sys
 
 import pytest
 
@@ -25,12 +27,15 @@ from .helpers import ROOT
     ],
 )
 def test_example_runs(cmu35, tmp_path, warm_mocapdmp, script, extra):
-    bin_dir, sock = warm_mocapdmp
+    runner, env = [sys.executable], dict(os.environ)
+    if warm_mocapdmp is not None:
+        bin_dir, sock = warm_mocapdmp
+        runner, env[forkserver.SOCKET_ENV] = [str(bin_dir / "python-script")], str(sock)
     out = tmp_path / ("x.amc" if script == "reconstruct_leg.py" else "out")
     proc = subprocess.run(
-        [str(bin_dir / "python-script"), str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
+        [*runner, str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
          "--fps", "30", "--out", str(out), *extra],  # fmt: skip
-        capture_output=True, text=True, cwd=tmp_path, env={**os.environ, forkserver.SOCKET_ENV: str(sock)},
+        capture_output=True, text=True, cwd=tmp_path, env=env,
     )
     assert proc.returncode == 0, proc.stderr
     assert "wrote" in proc.stdout
