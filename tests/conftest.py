@@ -117,28 +117,25 @@ def bandai1() -> Path:
 
 
 @pytest.fixture(scope="session")
-def warm_mocapdmp():
-    """``(folder, socket)``: a folder with the fork server's clients (``mocapdmp``, ``python-script``) and its socket.
+def warm_mocapdmp():  # type: ignore[no-untyped-def]
+    """How the document and example tests start their commands (a :class:`tests.forkserver.Commands`).
 
-    None where there is no ``fork`` (Windows): the tests then start real processes.
-
-    tests/forkserver.py: the document and example tests run their commands
-    in forks of one warm process per test worker.
+    tests/forkserver.py: in forks of one warm process per test worker; where
+    there is no ``fork`` (Windows), as real processes.
     """
     import socket
     import tempfile
 
     from . import forkserver
 
-    if not (hasattr(os, "fork") and hasattr(socket, "send_fds")):  # Windows: the commands run as real processes
-        yield None
+    if not (hasattr(os, "fork") and hasattr(socket, "send_fds")):
+        yield forkserver.Commands()
         return
     with tempfile.TemporaryDirectory(prefix="mocapdmp-fs-") as folder:  # short: a socket path has at most 107 bytes
         sock = Path(folder) / "s"
-        bin_dir = Path(folder) / "bin"
-        forkserver.install_client(bin_dir)
+        bin_dir = forkserver.install_client(Path(folder) / "bin")
         with forkserver.serve(sock, dict(os.environ)):
-            yield bin_dir, sock
+            yield forkserver.Commands(bin_dir, sock)
 
 
 @pytest.fixture(scope="session")

@@ -34,8 +34,9 @@ import struct
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 WARM = ("numpy", "scipy.linalg", "scipy.optimize", "scipy.interpolate", "scipy.signal", "h5py", "rich.console",
@@ -77,6 +78,30 @@ def install_client(folder: Path) -> Path:
         path.write_text(CLIENT.format(python=sys.executable, env=SOCKET_ENV, name=name, script=script))
         path.chmod(0o755)
     return folder
+
+
+@dataclass(frozen=True)
+class Commands:
+    """How a test starts ``mocapdmp`` and example scripts: through a running server's clients, or as real processes.
+
+    ``Commands()`` (no folder) is the real thing: where there is no ``fork``
+    (Windows) the tests run their commands so, with the same assertions.
+    """
+
+    folder: Path | None = None
+    socket: Path | None = None
+
+    def environment(self, env: Mapping[str, str]) -> dict[str, str]:
+        """``env`` with the clients' folder first on PATH and the server's socket (unchanged for real processes)."""
+        out = dict(env)
+        if self.folder is not None:
+            out[SOCKET_ENV] = str(self.socket)
+            out["PATH"] = os.pathsep.join([str(self.folder), out.get("PATH", "")])
+        return out
+
+    def python(self) -> list[str]:
+        """The command that runs ``SCRIPT ARGS`` as ``python SCRIPT ARGS`` would."""
+        return [sys.executable] if self.folder is None else [str(self.folder / "python-script")]
 
 
 @contextmanager
@@ -175,6 +200,7 @@ def main(socket_path: str) -> None:
 
     for name in WARM:
         importlib.import_module(name)
+
     def reap(signum: int, frame: object) -> None:
         # each finished command waited for, so that its CPU time counts in this process's children, and so in
         # the suite's (benchmarks/suite_time.py reads it)

@@ -28,7 +28,6 @@ from pathlib import Path
 
 import pytest
 
-from . import forkserver
 from .helpers import ROOT
 
 DOCUMENTS = ["README.md", "docs/guide.md"]
@@ -115,11 +114,8 @@ def mirror(cmu35):
 
 
 def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_path):
-    """The fork server's client: arguments, working folder, environment, standard streams and exit status pass through."""
-    if warm_mocapdmp is None:
-        pytest.skip("no fork on this platform: the documents' commands run as real processes")
-    bin_dir, sock = warm_mocapdmp
-    env = {**os.environ, forkserver.SOCKET_ENV: str(sock), "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
+    """The ``mocapdmp`` the document tests run: arguments, working folder, output and exit status pass through."""
+    env = warm_mocapdmp.environment({**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"})
     ok = subprocess.run(["bash", "-c", "mocapdmp --version > v.txt"], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "v.txt").read_text().startswith("mocapdmp ")
@@ -127,9 +123,7 @@ def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_p
     assert bad.returncode == 1 and "no-such.h5" in bad.stderr and "Traceback" not in bad.stderr
     usage = subprocess.run(["bash", "-c", "mocapdmp train"], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert usage.returncode == 2, usage.stderr
-    piped = subprocess.run(["bash", "-c", "echo nonsense | mocapdmp info -"], cwd=tmp_path, env=env, capture_output=True,
-                           text=True)  # fmt: skip
-    assert piped.returncode in (1, 2) and piped.stderr
+    # standard input: the guide's `head ... | mocapdmp stream ... > FILE` must fill FILE (test_every_command_runs)
 
 
 @pytest.mark.parametrize("doc", DOCUMENTS)
@@ -137,12 +131,8 @@ def test_every_command_runs(doc, cmu35, bandai1, mirror, warm_mocapdmp, tmp_path
     (tmp_path / "cmu35").symlink_to(cmu35)
     (tmp_path / "bandai1").symlink_to(bandai1)
     env = {**os.environ, "MOCAPDMP_CMU_URL": mirror, "COLUMNS": "120", "MOCAPDMP_MAX_STEPS": "30"}
-    first = [str(Path(sys.executable).parent)]
-    if warm_mocapdmp is not None:
-        bin_dir, sock = warm_mocapdmp
-        env[forkserver.SOCKET_ENV] = str(sock)
-        first.insert(0, str(bin_dir))
-    env["PATH"] = os.pathsep.join([*first, env.get("PATH", "")])
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    env = warm_mocapdmp.environment(env)
     for line, language, code in blocks(ROOT / doc):
         cmd = ["bash", "-euo", "pipefail", "-c", code] if language == "bash" else [sys.executable, "-c", code]
         proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True)

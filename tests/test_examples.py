@@ -10,11 +10,9 @@ from __future__ import annotations
 
 import os
 import subprocess
-import sys
 
 import pytest
 
-from . import forkserver
 from .helpers import ROOT
 
 
@@ -27,15 +25,11 @@ from .helpers import ROOT
     ],
 )
 def test_example_runs(cmu35, tmp_path, warm_mocapdmp, script, extra):
-    runner, env = [sys.executable], dict(os.environ)
-    if warm_mocapdmp is not None:
-        bin_dir, sock = warm_mocapdmp
-        runner, env[forkserver.SOCKET_ENV] = [str(bin_dir / "python-script")], str(sock)
     out = tmp_path / ("x.amc" if script == "reconstruct_leg.py" else "out")
     proc = subprocess.run(
-        [*runner, str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
+        [*warm_mocapdmp.python(), str(ROOT / "examples" / script), "--cmu", str(cmu35 / "30fps"), "--asf", str(cmu35 / "35.asf"),
          "--fps", "30", "--out", str(out), *extra],  # fmt: skip
-        capture_output=True, text=True, cwd=tmp_path, env=env,
+        capture_output=True, text=True, cwd=tmp_path, env=warm_mocapdmp.environment(os.environ),
     )
     assert proc.returncode == 0, proc.stderr
     assert "wrote" in proc.stdout

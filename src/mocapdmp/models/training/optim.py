@@ -29,6 +29,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import torch
+from torch.optim.adadelta import adadelta
+from torch.optim.adam import adam
 
 from ...core.errors import DataError
 
@@ -129,9 +131,6 @@ class TorchStep:
     @torch.no_grad()
     def step(self) -> None:
         """One update of ``flat`` from ``flat.grad``."""
-        from torch.optim.adadelta import adadelta
-        from torch.optim.adam import adam
-
         if self.flat.grad is None:
             raise ValueError("the flat tensor has no gradient")
         if not self.state:
