@@ -47,7 +47,7 @@ _fair_share_threads()
 
 
 def _compile_the_package() -> None:
-    """Byte-compile mocapdmp's sources once, as an installed package has them, so that each command a test starts reads them.
+    """Byte-compile mocapdmp's sources once, as an installed package has them, for the commands the tests start.
 
     ``pip install`` byte-compiles a package, but an editable install leaves
     its source tree to Python, and a machine with ``PYTHONDONTWRITEBYTECODE``

@@ -115,7 +115,8 @@ def mirror(cmu35):
 
 def test_the_warm_mocapdmp_runs_commands_as_a_process_would(warm_mocapdmp, tmp_path):
     """The ``mocapdmp`` the document tests run: arguments, working folder, output and exit status pass through."""
-    env = warm_mocapdmp.environment({**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"})
+    env = warm_mocapdmp.environment({**os.environ, "PATH": os.pathsep.join([str(Path(sys.executable).parent),
+                                                                            os.environ["PATH"]])})
     ok = subprocess.run(["bash", "-c", "mocapdmp --version > v.txt"], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "v.txt").read_text().startswith("mocapdmp ")
