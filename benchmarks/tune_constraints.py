@@ -42,7 +42,9 @@ RUNS = (24, 25, 26)
 TRIED = [{}, {"root": 10.0}, {"root": 30.0}, {"root": 100.0}, {"smooth": 10.0}, {"smooth": 100.0},
          {"residual_smooth": 3000.0}, {"slide": 1.0}, {"rest": 0.3}, {"data": 3.0}, {"root": 10.0, "slide": 1.0},
          {"root": 30.0, "slide": 1.0}, {"root": 10.0, "root_speed": 0.1}, {"root": 30.0, "root_speed": 0.1}, {"root": 3.0}, {"root": 5.0}, {"root": 3.0, "slide": 1.0},
-         {"root": 3.0, "slide": 1.0, "limits": 10000.0}]  # fmt: skip
+         {"root": 3.0, "slide": 1.0, "limits": 10000.0},
+         *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b} for b in (10.0, 30.0, 100.0, 300.0, 1000.0)),
+         *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b, "skim": 3.0} for b in (0.0, 100.0, 300.0, 1000.0))]  # fmt: skip
 """Each a change from the weights the constraints issue chose (``{}``: those), in the order they were tried."""
 
 
@@ -72,15 +74,21 @@ def main() -> None:
         d = [motion_dynamics(m, g, body).summary() for m in motions if m.label == label]
         src = float(np.mean([x.residual_mean_bw for x in d]))
         allowance[label] = 1.25 * src + 0.02
-        rows.append([f"source {label}s", label, f"{src:.3f}", f"{np.mean([x.residual_torque_mean_bwh for x in d]):.3f}",
-                     f"{np.mean([x.com_residual_mean_bw for x in d]):.3f}", "-", "-", "-", "-", "-"])  # fmt: skip
+        rows.append([f"source {label}s", label, "-", f"{src:.3f}", f"{np.mean([x.residual_torque_mean_bwh for x in d]):.3f}",
+                     f"{np.mean([x.com_residual_mean_bw for x in d]):.3f}", "-", "-", "-", "-", "-", "-"])  # fmt: skip
     issue22 = ConstraintWeights(root=1.0, slide=3.0, limits=100.0)  # the weights before this choice (issue 22)
     scored = []
+    raw: dict[str, np.ndarray] = {}
+    angles = [i for i, c in enumerate(model.skeleton.channels) if c.rsplit(".", 1)[-1] in ("rx", "ry", "rz")]
     for change in [None, *TRIED]:
         score, ok = [], True
         for label in ("walk", "run"):
             steps = [Travel()] if change is None else [Travel(), Constraints(weights=dataclasses.replace(issue22, **change))]
             m = generate(model, label, frames=150, steps=steps).motion
+            values = m.values[:, [m.channels.index(model.skeleton.channels[i]) for i in angles]]
+            if change is None:
+                raw[label] = values
+            moved = float(np.sqrt(np.mean((values - raw[label]) ** 2)))
             r = measure(m, base, ground=ground)
             dy = motion_dynamics(m, g, body).summary()
             checks = r.frames_below == 0 and r.skating <= 0.25 and r.limit_excess <= 1e-6 and r.step_ratio <= 1
@@ -93,7 +101,7 @@ def main() -> None:
             ok &= checks and feet
             score.append(dy.residual_mean_bw / allowance[label])
             rows.append(["raw (`--contacts off`)" if change is None else name_of(change, issue22), label,
-                         f"{dy.residual_mean_bw:.3f}", f"{dy.residual_torque_mean_bwh:.3f}", f"{r.com_residual:.3f}",
+                         f"{moved:.2f}", f"{dy.residual_mean_bw:.3f}", f"{dy.residual_torque_mean_bwh:.3f}", f"{r.com_residual:.3f}",
                          r.frames_below, f"{r.skating:.3f}", f"{r.limit_excess:.2f}", f"{r.step_ratio:.2f}",
                          "met" if checks else "NOT met",
                          f"{worst:.3f}, {sum(b for _, b in kinds)} below" + ("" if feet or change is None else " (NOT met)")])  # fmt: skip
@@ -112,20 +120,27 @@ def main() -> None:
         "height), the COM residual, and issue 22's kinematic checks (no frame more than 5 mm below the floor, "
         "skating <= 0.25 m/s, no limit excess, step ratio <= 1); the last column, the same walk and run of "
         "the per-channel DMP kinds (`--model dmp`, discrete with 20 bases and rhythmic with 15, trained on the "
-        "same trials), whose feet the same constraints must keep: no frame below, skating <= 0.25 m/s. Allowance (issue 23): 1.25 x the training "
+        "same trials), whose feet the same constraints must keep: no frame below, skating <= 0.25 m/s. *change*: "
+        "how far the setting moved the model's output, the RMSE of its joint angles from the raw output's (degrees). Allowance (issue 23): 1.25 x the training "
         f"trials' residual + 0.02: walk {allowance['walk']:.3f}, run {allowance['run']:.3f}.",
-        table(["setting", "movement", "root residual", "residual torque", "COM residual", "frames below",
+        table(["setting", "movement", "change (deg)", "root residual", "residual torque", "COM residual", "frames below",
                "skating (m/s)", "limit excess (deg)", "step ratio", "kinematic checks",
                "dmp kinds: worst skating (m/s), frames below"], rows),
         f"Chosen (every kinematic check met, the dmp kinds' feet kept, the lowest root residual over its allowance, walk and run averaged: "
-        f"{best[0]:.2f}): {best[1]}. Most of the gain is the smoothness of the root's correction (the weight "
+        f"{best[0]:.2f}): {best[1]}. Among the kinematic terms alone, most of the gain was the smoothness of the root's correction (the weight "
         "on its second difference): a root moved to keep the feet planted with little regard to its acceleration "
         "asks forces of it that no floor contact supplies; a softer slide term lets the planted feet give a little "
         "(skating still within 0.25 m/s) for a smoother body. The constraints' defaults (`ConstraintWeights`): "
         f"root={ConstraintWeights().root:g}, slide={ConstraintWeights().slide:g}, and limits="
         f"{ConstraintWeights().limits:g} (the grid above ran at limits=100): the joint limits are meant as hard, "
         "and at 100 the quadratic penalty left a walk-to-run transition of the physics section's model a third of "
-        "a degree beyond a limit; the last row is that setting on this model.",
+        "a degree beyond a limit; that setting on this model is the row with limits=10000 alone. The rows "
+        "with `balance` add the constraints' balance term (mocapdmp.models.balance: what the planted feet could "
+        "not push, in body weights, on point masses) at that weight; it does for the root residual what no "
+        "weight of the kinematic terms did, at a little more change (its column); at the higher weights it moved the dmp "
+        "kinds' swinging feet along the floor, which a `skim` weight of 3 (the swing foot near the floor moves "
+        "slowly or rises) holds. The defaults: "
+        f"balance={ConstraintWeights().balance:g}, skim={ConstraintWeights().skim:g}.",
     ])  # fmt: skip
     print(body_text)
     if not args.no_write:

@@ -12,10 +12,10 @@ from mocapdmp.core.contacts import learn_ground
 from mocapdmp.dynamics.inverse import (
     analyse,
     generalised_forces,
-    nonnegative_least_squares,
     prepare_body,
     trajectory,
 )
+from mocapdmp.core.nnls import nonnegative_least_squares
 from mocapdmp.io import read_bvh
 
 from ..helpers import DATA

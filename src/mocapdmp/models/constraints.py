@@ -29,6 +29,7 @@ contact pattern at the frame's phase, from the training motions:
       + w_z \frac{1}{TK} \sum \lVert \Delta^2 (Z - Z_0) \rVert^2 / \sigma_z^2
       + w_d \frac{1}{T} \big(\sum \lVert \Delta^2 d \rVert^2 / s_d^2 + \epsilon \sum \lVert \Delta d \rVert^2 / s_d^2\big)
       + \frac{1}{TC} \sum w_e (E / \sigma)^2 + w_{e2} (\Delta^2 E / \sigma)^2
+      + w_b B
 
 term by term: stay near the model's free output ``X_0`` (in units of each
 channel's training spread ``sigma``); no foot point below the floor; a
@@ -43,7 +44,11 @@ than the training motions' largest (:func:`_max_steps`); second differences of `
 close to the free output's (no new jumps); a smooth root correction, with
 a weak pull on its velocity so the travel keeps its speed unless the feet
 need otherwise; and a residual that costs thirty times the data term per
-unit, and more where it bends, so the latent path does what it can first. The scales are :data:`SCALES`, the weights
+unit, and more where it bends, so the latent path does what it can first; and balance ``B``
+(:mod:`mocapdmp.models.balance`): the share of the body's change of momentum
+that the planted feet, pushing inside the friction cone, could not give
+(in a flight, all of it but gravity's), in body weights, so the motion is
+one a body could perform. The scales are :data:`SCALES`, the weights
 :class:`ConstraintWeights`; the gradient is exact (the decoder's
 ``decode_vjp`` and the kinematics' VJP: tested against central
 differences).
@@ -66,6 +71,7 @@ from ..core.fk import Kinematics
 from ..core.measures import Baseline
 from ..core.motion import Motion
 from .draft import Draft
+from .balance import Balance
 from .grounding import contacts_off
 from .minimise import minimise
 from .model import Model
@@ -104,7 +110,11 @@ class ConstraintWeights:
     model every check is as it was (tune_constraints.py's last row). BVH
     has no joint limits: a BVH model's coded rotations keep their training
     range plus a margin, a statistical bound held as softly as before
-    (``training_range``).
+    (``training_range``). ``balance`` and ``skim`` were chosen the same way
+    afterwards (tune_constraints.py's last rows): the balance term halves
+    the root residual of the tuning walk and run and more; at ``skim`` 1 the
+    per-channel DMP kinds' swinging feet, pushed to balance the body, skimmed
+    the floor at up to 0.28 m/s.
     """
 
     data: float = 1.0
@@ -112,7 +122,7 @@ class ConstraintWeights:
     rest: float = 1.0
     slide: float = 1.0
     slide_tolerance: float = SLIDE_TOLERANCE
-    skim: float = 1.0
+    skim: float = 3.0
     limits: float = 10000.0
     training_range: float = 100.0
     steps: float = 100.0
@@ -121,6 +131,7 @@ class ConstraintWeights:
     root_speed: float = 0.01
     residual: float = 30.0
     residual_smooth: float = 300.0
+    balance: float = 300.0
 
 
 PLANTED = (0.3, 0.7)
@@ -140,8 +151,10 @@ def planted(probability: np.ndarray) -> np.ndarray:
     return np.clip((np.asarray(probability, dtype=np.float64) - lo) / (hi - lo), 0.0, 1.0)
 
 
-RECONSTRUCTION_WEIGHTS = ConstraintWeights(rest=0.0, slide=0.0, skim=0.0)
-"""A reconstruction's constraints: the floor, the joint limits and the steps (see :func:`constrain_fill`)."""
+RECONSTRUCTION_WEIGHTS = ConstraintWeights(rest=0.0, slide=0.0, skim=0.0, balance=0.0)
+"""A reconstruction's constraints: the floor, the joint limits and the steps (see :func:`constrain_fill`); its body
+moved as it was captured (the observed root and joints), so the balance term, which moves a body to where a floor
+could carry it, is not one of them."""
 
 
 @dataclass(frozen=True)
@@ -262,7 +275,13 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
     T, K = Z0.shape
     modelled = modelled_channels(model)
     mcols = [model.channels.index(c) for c in modelled]
-    kin = Kinematics(sk, modelled + other_channels(model), points=baseline.points, coding=model.coding)
+    # the balance term reads the whole body (the feet first); a walk on the spot has no floor to push it
+    balance = None
+    if weights.balance > 0 and scene.travels and scene.contacts is not None:
+        balance = Balance.of(sk, baseline.points, up=baseline.up, horizontal=baseline.horizontal,
+                             floor=baseline.floor, metres_per_unit=baseline.metres_per_unit, fps=scene.fps)  # fmt: skip
+    points = baseline.points if balance is None else balance.names
+    kin = Kinematics(sk, modelled + other_channels(model), points=points, coding=model.coding)
     base = np.zeros((T, len(kin.channels)))
     base[:, len(modelled):] = scene.others
     across, up_ch, along = travel_axes(sk)
@@ -288,6 +307,8 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
     pair = c[1:] * c[:-1] if travels else np.zeros((max(T - 1, 0), c.shape[1]))
     if not travels:
         c = np.zeros_like(c)
+    held = c > 0  # the points the balance term lets the floor push
+    warm: list[np.ndarray | None] = [None]  # the floor's last least-squares residuals: the next call starts there
     free_root = np.array([travels, True, travels], dtype=np.float64) * float(scene.root)
     P = len(baseline.points)
     C = len(mcols)
@@ -316,7 +337,8 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         Dall, pull = model.decode_vjp(Z)
         D = Dall[:, mcols]
         X = compose(D, E)
-        pos, fk_pull = kin.vjp(inputs(X, d))
+        body, fk_pull = kin.vjp(inputs(X, d))
+        pos = body[:, :P]
         # stay near the start: the decoder's move, every channel (a fixed entry still ties Z to the body)
         r = (D - D0) / std
         loss = w.data * float(np.sum(data_weight * r * r)) / (T * C)
@@ -327,8 +349,12 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         below = np.minimum(h, 0.0)
         off = np.maximum(h - rest - REST_BAND, 0.0)  # a planted point may sit up to REST_BAND above its rest height
         loss += (w.floor * float(np.sum(below**2)) + w.rest * float(np.sum(c * off**2))) / (sf**2 * T * P)
-        G = np.zeros_like(pos)
-        G[..., up] = (2.0 * w.floor * below + 2.0 * w.rest * c * off) * mpu / (sf**2 * T * P)
+        G = np.zeros_like(body)
+        if balance is not None:
+            value, gb, warm[0] = balance.value_and_grad(body, held, warm[0])
+            loss += w.balance * value
+            G += w.balance * gb
+        G[:, :P, up] += (2.0 * w.floor * below + 2.0 * w.rest * c * off) * mpu / (sf**2 * T * P)
         if T > 1:
             step = (pos[1:][..., hor] - pos[:-1][..., hor]) * mpu
             step2 = np.sum(step**2, axis=-1)
@@ -342,12 +368,12 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
             loss += float(np.sum(w.slide * pair * excess**2 + w.skim * skim * step2)) / (ss**2 * T * P)
             gs = (2.0 * (w.slide * pair * excess / length)[..., None] + 2.0 * (w.skim * skim)[..., None]) * step
             gs *= mpu / (ss**2 * T * P)
-            G[1:, :, hor] += gs
-            G[:-1, :, hor] -= gs
+            G[1:, :P, hor] += gs
+            G[:-1, :P, hor] -= gs
             if travels:
                 gh = w.skim * (1.0 - pair) * step2 / (ss**2 * T * P)  # d/d both_low
-                G[1:, :, up] += gh * near[:-1] * dnear[1:] * mpu
-                G[:-1, :, up] += gh * near[1:] * dnear[:-1] * mpu
+                G[1:, :P, up] += gh * near[:-1] * dnear[1:] * mpu
+                G[:-1, :P, up] += gh * near[1:] * dnear[:-1] * mpu
         # joint limits
         over, under = np.maximum(X - high, 0.0), np.minimum(X - low, 0.0)
         loss += w_limits * float(np.sum(over**2 + under**2)) / (T * C)

@@ -1,0 +1,205 @@
+r"""Balance: the constraints' dynamics term, the share of the body's momentum no floor contact could give.
+
+Feet on the floor and within the joint limits are not enough for a body to
+perform a motion: the whole body's momentum changes only by the forces of
+the floor and gravity, and the floor can push only through the feet that
+are planted, inside a friction cone. Measured from outside (MuJoCo's root
+residual, :mod:`mocapdmp.dynamics`), a motion whose feet the constraints
+held still could ask more of the root than the free output did, because
+its centre of pressure left the feet (docs/benchmarks.md, dynamics and
+tune_constraints). This term puts that measurement's model inside the
+constraints, in the form that has an exact gradient.
+
+For frames ``t`` with a full filter window, with the body as point masses
+``m_e`` (de Leva's segments, :func:`~mocapdmp.core.anthropometry.body_masses`,
+each at its centre of mass along its bone) at ``q_e(t)`` (metres):
+
+1. ``a_e(t)``: the 5-frame moving average, then a central second difference,
+   at the frame rate (the measurement's filter,
+   :func:`mocapdmp.core.com.smoothed_derivatives`; one 7-tap kernel);
+2. the wrench the body needs about its centre of mass ``c(t)``:
+   ``F = sum m_e (a_e - g)``, ``M = sum m_e (q_e - c) x (a_e - g)``
+   (point masses: the segments' own spin is left out);
+3. the floor's: at each foot point ``k`` that the movement's contact pattern
+   has planted in frame ``t`` (``planted > 0``), at the floor below it
+   (``s_k``), a force ``f_k = m g sum_j lambda_kj e_j`` on the
+   :data:`EDGES` edges ``e_j`` of the friction pyramid (``mu`` 0.8),
+   ``lambda >= 0``; its wrench ``(sum f_k, sum (s_k - c) x f_k)``;
+4. the residual ``r(t) = W (w - w_floor)``, forces in body weights and
+   torques in body weight times standing height (as the measurement), with
+   ``lambda`` the non-negative least squares optimum
+   (:func:`~mocapdmp.core.nnls.nonnegative_least_squares`, ridge ``1e-6``).
+
+The term is the mean over those frames of ``2 delta^2 (sqrt(1 + J / delta^2) - 1)``
+(pseudo-Huber: about ``J`` for a small residual, growing as ``|r|`` beyond
+``delta`` = :data:`ROBUST` body weights) of
+``J(t) = min_lambda |r(t)|^2 + ridge |lambda|^2``. ``J`` is continuously
+differentiable (the ridge makes the optimum unique) and, by the envelope
+theorem, its gradient is that of ``|r|^2 + ridge |lambda|^2`` with
+``lambda`` held at the optimum: ``2 W r`` against the body's wrench and,
+through the moment arms, against the planted points' horizontal positions
+(the test compares it with central differences). In a frame with no foot
+planted (a run's flight) the whole wrench is residual: the body's centre
+of mass must fall freely.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.anthropometry import body_masses, standing_height
+from ..core.com import FRICTION, GRAVITY, WINDOW
+from ..core.nnls import RIDGE, friction_pyramid, nonnegative_least_squares
+from ..core.skeleton import Skeleton
+
+EDGES = 8
+"""Edges of the friction pyramid the term uses (the measurement's 16 cost more and change little: cos(pi/8) = 92%)."""
+
+
+ROBUST = 0.1
+"""Body weights of residual beyond which a frame's cost grows only linearly (pseudo-Huber): a frame no body could
+perform (a run slowed to a quarter of its pace has flights without the time to fall) is not worth sliding the
+planted feet for."""
+
+
+def acceleration_kernel(fps: float, window: int = WINDOW) -> np.ndarray:
+    """The 7 taps (for 5 frames of average) that give a path's smoothed second derivative at its middle frame."""
+    ma = np.full(window, 1.0 / window)
+    return np.convolve(ma, np.array([1.0, -2.0, 1.0])) * float(fps) ** 2
+
+
+@dataclass(frozen=True)
+class Balance:
+    """The balance term of one skeleton at one frame rate (see the module docstring).
+
+    Attributes
+    ----------
+    names : tuple of str
+        The points (:class:`~mocapdmp.core.kinematics.Pose` names) whose
+        positions the term reads: the foot points first, then the mass elements' ends.
+    feet : int
+        How many of ``names`` are the foot points (their order: ``Baseline.points``).
+    up : int
+    horizontal : tuple of int
+    floor : float
+        The floor along ``up``, skeleton units.
+    metres_per_unit, fps : float
+    """
+
+    names: tuple[str, ...]
+    feet: int
+    up: int
+    horizontal: tuple[int, int]
+    floor: float
+    metres_per_unit: float
+    fps: float
+    starts: np.ndarray
+    ends: np.ndarray
+    fraction: np.ndarray
+    mass: np.ndarray
+    height: float
+    mu: float = FRICTION
+    edges: int = EDGES
+    ridge: float = RIDGE
+    robust: float = ROBUST
+    inner: int = 100
+
+    @classmethod
+    def of(cls, skeleton: Skeleton, points: tuple[str, ...], *, up: int, horizontal: tuple[int, int], floor: float,
+           metres_per_unit: float, fps: float) -> Balance:  # fmt: skip
+        """The term for ``skeleton``'s foot ``points`` (a 70 kg body: the masses cancel out of body weights)."""
+        masses = body_masses(skeleton)
+        names = list(points)
+        for e in masses.elements:
+            for n in (e.start, e.end):
+                if n not in names:
+                    names.append(n)
+        index = {n: i for i, n in enumerate(names)}
+        return cls(
+            names=tuple(names), feet=len(points), up=up, horizontal=(int(horizontal[0]), int(horizontal[1])),
+            floor=float(floor), metres_per_unit=float(metres_per_unit), fps=float(fps),
+            starts=np.array([index[e.start] for e in masses.elements]),
+            ends=np.array([index[e.end] for e in masses.elements]),
+            fraction=np.array([e.com for e in masses.elements]), mass=np.array([e.mass for e in masses.elements]),
+            height=standing_height(skeleton),
+        )  # fmt: skip
+
+    def value_and_grad(
+        self, positions: np.ndarray, planted: np.ndarray, start: np.ndarray | None = None
+    ) -> tuple[float, np.ndarray, np.ndarray]:
+        """The term, its gradient (T, len(names), 3) against ``positions`` (skeleton units), and ``r`` per frame.
+
+        ``planted`` (T, feet): which foot points the floor may push in each
+        frame; ``start``: a previous call's ``r`` to start the floor's
+        least squares from (an optimiser's last step: the same optimum, sooner).
+        Fewer than 7 frames: no frame has a full window, the term is 0.
+        """
+        X = np.asarray(positions, dtype=np.float64)
+        T = X.shape[0]
+        kernel = acceleration_kernel(self.fps)
+        n = len(kernel)
+        h = n // 2
+        grad = np.zeros_like(X)
+        if T < n:
+            return 0.0, grad, np.zeros((0, 6))
+        mpu = self.metres_per_unit
+        Q = X * mpu
+        f = self.fraction[None, :, None]
+        q = Q[:, self.starts] + f * (Q[:, self.ends] - Q[:, self.starts])  # (T, E, 3)
+        Tv = T - n + 1
+        acc = sum(kernel[j] * q[j : j + Tv] for j in range(n))  # (Tv, E, 3): frames h .. T-h-1
+        g = np.zeros(3)
+        g[self.up] = -GRAVITY
+        m = self.mass
+        total = float(m.sum())
+        weight = total * GRAVITY
+        at = acc - g
+        qc = q[h : h + Tv]
+        c = np.einsum("e,tei->ti", m, qc) / total
+        arm = qc - c[:, None, :]
+        F = np.einsum("e,tei->ti", m, at)
+        M = np.einsum("e,tei->ti", m, np.cross(arm, at))
+        # the floor's wrench per unit lambda: each planted point's pyramid edges, in body weights
+        edges = friction_pyramid(self.mu, self.edges, self.up, self.horizontal)
+        s = Q[h : h + Tv, : self.feet].copy()
+        s[..., self.up] = self.floor * mpu
+        lever = s - c[:, None, :]  # (Tv, P, 3)
+        on = np.asarray(planted, dtype=bool)[h : h + Tv]
+        P, Ne = self.feet, len(edges)
+        Wf, Wm = 1.0 / weight, 1.0 / (weight * self.height)
+        force_cols = np.broadcast_to(edges[None, None], (Tv, P, Ne, 3)) * weight
+        moment_cols = np.cross(lever[:, :, None, :], force_cols)
+        A = np.concatenate([force_cols * Wf, moment_cols * Wm], axis=-1)  # (Tv, P, Ne, 6)
+        A = A * on[:, :, None, None]
+        A = A.reshape(Tv, P * Ne, 6).transpose(0, 2, 1)  # (Tv, 6, P Ne)
+        b = np.concatenate([F * Wf, M * Wm], axis=1)
+        lam = nonnegative_least_squares(A, b, self.ridge, start=start, iterations=self.inner)
+        r = b - np.einsum("tkn,tn->tk", A, lam)
+        J = np.sum(r * r, axis=1) + self.ridge * np.sum(lam * lam, axis=1)
+        d2 = self.robust**2
+        root = np.sqrt(1.0 + J / d2)
+        value = float(np.mean(2.0 * d2 * (root - 1.0)))  # J where J is small, 2 delta sqrt(J) where it is large
+        # the gradient, lambda held (the envelope theorem): per unit of F and of M
+        scale = (1.0 / root / Tv)[:, None]
+        phi = 2.0 * Wf * r[:, :3] * scale
+        rho = 2.0 * Wm * r[:, 3:] * scale
+        forces = np.einsum("tpe,ei->tpi", lam.reshape(Tv, P, Ne), edges) * weight  # (Tv, P, 3), newtons
+        g_at = m[None, :, None] * (phi[:, None, :] + np.cross(rho[:, None, :], arm))  # d/d (a_e - g)
+        g_q = np.zeros_like(q)
+        g_q[h : h + Tv] += m[None, :, None] * np.cross(at, rho[:, None, :])
+        g_c = np.cross(forces.sum(axis=1) - F, rho)  # (F_floor - F) x rho
+        g_q[h : h + Tv] += (m / total)[None, :, None] * g_c[:, None, :]
+        for j in range(n):
+            g_q[j : j + Tv] += kernel[j] * g_at
+        g_s = -np.cross(forces, rho[:, None, :])
+        g_s[..., self.up] = 0.0  # the sole is on the floor, wherever the point is above it
+        G = np.zeros_like(Q)
+        np.add.at(G, (slice(None), self.starts), (1.0 - f) * g_q)
+        np.add.at(G, (slice(None), self.ends), f * g_q)
+        G[h : h + Tv, : self.feet] += g_s
+        return value, G * mpu, r
+
+
+__all__ = ["Balance", "EDGES", "ROBUST", "acceleration_kernel"]

@@ -1,0 +1,181 @@
+"""The latent-space constraints' objective and its balance term: exact cases and gradients against central differences."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from mocapdmp.core.com import GRAVITY
+from mocapdmp.core.fk import Kinematics
+from mocapdmp.core.measures import Baseline
+from mocapdmp.core.nnls import friction_pyramid, nonnegative_least_squares
+from mocapdmp.models import TrainConfig
+from mocapdmp.models.balance import Balance, acceleration_kernel
+from mocapdmp.models.constraints import ConstraintWeights, Scene, build_problem, modelled_channels, other_channels
+from mocapdmp.models.generation import generate
+from mocapdmp.models.pipeline import Travel
+from mocapdmp.services import train
+
+WALKS, RUNS = (1, 2), (17, 19)
+
+
+@pytest.fixture(scope="module")
+def walk(cmu35_30fps):
+    return cmu35_30fps[2]
+
+
+@pytest.fixture(scope="module")
+def baseline(walk):
+    return Baseline.from_motions([walk])
+
+
+@pytest.fixture(scope="module")
+def balance(walk, baseline):
+    b = baseline
+    return Balance.of(walk.skeleton, b.points, up=b.up, horizontal=b.horizontal, floor=b.floor,
+                      metres_per_unit=b.metres_per_unit, fps=walk.fps)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def model(cmu35_30fps):
+    """Per-joint DMPs (no network: fast); the objective is the same for every kind."""
+    return train([cmu35_30fps[n] for n in WALKS + RUNS], TrainConfig(model="dmp", n_bases=15, dmp_type="discrete"))
+
+
+def positions(balance, motion):
+    kin = Kinematics(motion.skeleton, points=balance.names)
+    return kin.positions(kin.values_of(motion))
+
+
+def test_the_acceleration_kernel_is_exact_for_a_quadratic_path():
+    k = acceleration_kernel(30.0)
+    t = (np.arange(len(k)) - len(k) // 2) / 30.0
+    assert np.sum(k * (1.5 * t**2 - 2.0 * t + 0.3)) == pytest.approx(3.0, rel=1e-9)  # x'' = 2 * 1.5
+    assert abs(np.sum(k)) < 1e-9
+
+
+def toy(fps=30.0):
+    """Four foot points at the corners of a 20 cm square on the floor (Z up, metres), one 70 kg mass between two points."""
+    return Balance(
+        names=("p0", "p1", "p2", "p3", "a", "b"), feet=4, up=2, horizontal=(0, 1), floor=0.0, metres_per_unit=1.0,
+        fps=fps, starts=np.array([4]), ends=np.array([5]), fraction=np.array([0.5]), mass=np.array([70.0]), height=1.7,
+    )  # fmt: skip
+
+
+def toy_positions(T, mass_at):
+    X = np.zeros((T, 6, 3))
+    X[:, :4, :2] = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
+    X[:, 4] = np.asarray(mass_at) - [0, 0, 0.2]
+    X[:, 5] = np.asarray(mass_at) + [0, 0, 0.2]
+    return X
+
+
+def test_a_body_in_free_fall_needs_nothing_of_the_floor():
+    """The mass falls with g: its momentum changes by gravity alone (residual 0 with no foot planted)."""
+    b = toy()
+    X = toy_positions(20, [0.0, 0.0, 1.0])
+    t = np.arange(20) / b.fps
+    X[:, 4:, 2] -= (0.5 * GRAVITY * t**2)[:, None]
+    value, _, r = b.value_and_grad(X, np.zeros((20, 4), dtype=bool))
+    assert r.shape == (14, 6)  # 3 frames at each end have no full window
+    assert value < 1e-18 and np.abs(r).max() < 1e-9
+
+
+def test_a_body_held_still_is_carried_by_its_planted_feet_and_by_nothing_else():
+    """Standing still the body needs one body weight up: feet around its centre of mass give it, no feet give
+    nothing (all of it residual), feet beside it cannot give it without a turning moment."""
+    b = toy()
+    planted = np.ones((12, 4), dtype=bool)
+    _, _, over = b.value_and_grad(toy_positions(12, [0.05, -0.02, 1.0]), planted)
+    assert np.abs(over).max() < 1e-4  # the ridge's share
+    _, _, none = b.value_and_grad(toy_positions(12, [0.05, -0.02, 1.0]), ~planted)
+    np.testing.assert_allclose(none[:, :3], np.tile([0.0, 0.0, 1.0], (6, 1)), atol=1e-12)  # m (a - g): m g, up
+    np.testing.assert_allclose(none[:, 3:], 0.0, atol=1e-12)
+    _, _, beside = b.value_and_grad(toy_positions(12, [0.5, 0.0, 1.0]), planted)
+    assert np.linalg.norm(beside, axis=1).min() > 0.05
+
+
+def test_the_balance_residual_agrees_with_the_measurement_on_a_captured_walk(walk, balance, baseline):
+    """A captured walk: its feet as the measurement finds them, a residual as small as MuJoCo's (0.011 BW, docs)."""
+    X = positions(balance, walk)
+    h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
+    planted = h - np.asarray(baseline.rest)[None] < 0.04
+    _, _, r = balance.value_and_grad(X, planted)
+    assert np.linalg.norm(r[:, :3], axis=1).mean() < 0.02
+
+
+def test_the_balance_gradient_matches_central_differences(walk, balance, baseline):
+    X = positions(balance, walk)[:30]
+    h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
+    planted = h - np.asarray(baseline.rest)[None] < 0.04
+    planted[12:15] = False  # a flight: the whole wrench is residual there
+    _, G, _ = balance.value_and_grad(X, planted)
+    rng = np.random.default_rng(3)
+    eps = 1e-6 / balance.metres_per_unit  # a micrometre
+    for _ in range(40):
+        t, i, k = rng.integers(0, 30), rng.integers(0, len(balance.names)), rng.integers(0, 3)
+        up, down = X.copy(), X.copy()
+        up[t, i, k] += eps
+        down[t, i, k] -= eps
+        fd = (balance.value_and_grad(up, planted)[0] - balance.value_and_grad(down, planted)[0]) / (2 * eps)
+        assert G[t, i, k] == pytest.approx(fd, rel=1e-4, abs=1e-9 * max(1.0, np.abs(G).max()))
+
+
+def test_the_floor_solver_reaches_the_same_optimum_from_a_warm_start():
+    rng = np.random.default_rng(0)
+    A = np.abs(rng.normal(size=(50, 6, 24)))
+    b = rng.normal(size=(50, 6))
+    x = nonnegative_least_squares(A, b, 1e-6)
+    warm = nonnegative_least_squares(A, b, 1e-6, start=b - np.einsum("fkn,fn->fk", A, x) + 0.01)
+    np.testing.assert_allclose(warm, x, atol=1e-8)
+
+
+def test_the_friction_pyramid_lies_on_the_cone_about_any_up_axis():
+    e = friction_pyramid(0.8, 8, up=1, horizontal=(0, 2))
+    np.testing.assert_allclose(e[:, 1], 1.0)
+    np.testing.assert_allclose(np.hypot(e[:, 0], e[:, 2]), 0.8)
+
+
+def _scene(model, frames=24):
+    draft = generate(model, "walk", frames=frames, steps=[Travel()])
+    motion = draft.motion
+    mcols = [model.channels.index(c) for c in modelled_channels(model)]
+    return Scene(
+        z0=draft.z, start=model.decode(draft.z)[:, mcols], contacts=draft.contacts, fps=motion.fps,
+        others=motion.values[:, [motion.channels.index(c) for c in other_channels(model)]], travels=True,
+    )  # fmt: skip
+
+
+def test_the_objective_gradient_with_balance_matches_central_differences(model):
+    """Every term at once (data, floor, rest, slide, skim, limits, steps, smoothness, root, residual, balance)."""
+    scene = _scene(model)
+    weights = dataclasses.replace(ConstraintWeights(), balance=100.0)
+    problem = build_problem(model, scene, model.grounding.baseline, weights)
+    rng = np.random.default_rng(1)
+    theta = problem.x0 + 1e-3 * rng.normal(size=problem.x0.shape)
+    _, g = problem.objective(theta)
+    for j in rng.choice(theta.size, 30, replace=False):
+        e = np.zeros_like(theta)
+        e[j] = 1e-6
+        fd = (problem.objective(theta + e)[0] - problem.objective(theta - e)[0]) / 2e-6
+        assert g[j] == pytest.approx(fd, rel=1e-3, abs=1e-7 * max(1.0, np.abs(g).max()))
+
+
+def test_the_balance_term_lowers_what_the_floor_cannot_give(model):
+    """Solved with the balance term, the body needs less of the floor than its feet can give than solved without."""
+    scene = _scene(model, frames=60)
+    base = model.grounding.baseline
+    b = Balance.of(model.skeleton, base.points, up=base.up, horizontal=base.horizontal, floor=base.floor,
+                   metres_per_unit=base.metres_per_unit, fps=scene.fps)  # fmt: skip
+    from mocapdmp.models.constraints import planted, solve, with_channels
+
+    draft = generate(model, "walk", frames=60, steps=[Travel()])
+    held = planted(draft.contacts) > 0
+    out = []
+    for weight in (0.0, 100.0):
+        X, d = solve(model, scene, base, dataclasses.replace(ConstraintWeights(), balance=weight))
+        motion = draft.motion.replace(values=with_channels(model, draft.motion, X, d))
+        out.append(b.value_and_grad(positions(b, motion), held)[0])
+    assert out[1] < 0.5 * out[0]
