@@ -78,7 +78,8 @@ def test_a_body_in_free_fall_needs_nothing_of_the_floor():
     X = toy_positions(20, [0.0, 0.0, 1.0])
     t = np.arange(20) / b.fps
     X[:, 4:, 2] -= (0.5 * GRAVITY * t**2)[:, None]
-    value, _, r = b.value_and_grad(X, np.zeros((20, 4), dtype=bool))
+    bv = b.evaluate(X, np.zeros((20, 4), dtype=bool))
+    value, r = bv.value, bv.residual
     assert r.shape == (14, 6)  # 3 frames at each end have no full window
     assert value < 1e-18 and np.abs(r).max() < 1e-9
 
@@ -88,12 +89,12 @@ def test_a_body_held_still_is_carried_by_its_planted_feet_and_by_nothing_else():
     nothing (all of it residual), feet beside it cannot give it without a turning moment."""
     b = toy()
     planted = np.ones((12, 4), dtype=bool)
-    _, _, over = b.value_and_grad(toy_positions(12, [0.05, -0.02, 1.0]), planted)
+    over = b.evaluate(toy_positions(12, [0.05, -0.02, 1.0]), planted).residual
     assert np.abs(over).max() < 1e-4  # the ridge's share
-    _, _, none = b.value_and_grad(toy_positions(12, [0.05, -0.02, 1.0]), ~planted)
+    none = b.evaluate(toy_positions(12, [0.05, -0.02, 1.0]), ~planted).residual
     np.testing.assert_allclose(none[:, :3], np.tile([0.0, 0.0, 1.0], (6, 1)), atol=1e-12)  # m (a - g): m g, up
     np.testing.assert_allclose(none[:, 3:], 0.0, atol=1e-12)
-    _, _, beside = b.value_and_grad(toy_positions(12, [0.5, 0.0, 1.0]), planted)
+    beside = b.evaluate(toy_positions(12, [0.5, 0.0, 1.0]), planted).residual
     assert np.linalg.norm(beside, axis=1).min() > 0.05
 
 
@@ -102,7 +103,7 @@ def test_the_balance_residual_agrees_with_the_measurement_on_a_captured_walk(wal
     X = positions(balance, walk)
     h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
     planted = h - np.asarray(baseline.rest)[None] < 0.04
-    _, _, r = balance.value_and_grad(X, planted)
+    r = balance.evaluate(X, planted).residual
     assert np.linalg.norm(r[:, :3], axis=1).mean() < 0.02
 
 
@@ -111,7 +112,7 @@ def test_the_balance_gradient_matches_central_differences(walk, balance, baselin
     h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
     planted = h - np.asarray(baseline.rest)[None] < 0.04
     planted[12:15] = False  # a flight: the whole wrench is residual there
-    _, G, _ = balance.value_and_grad(X, planted)
+    G = balance.evaluate(X, planted).grad  # the floor's forces solved for: the envelope theorem's gradient
     rng = np.random.default_rng(3)
     eps = 1e-6 / balance.metres_per_unit  # a micrometre
     for _ in range(40):
@@ -119,8 +120,44 @@ def test_the_balance_gradient_matches_central_differences(walk, balance, baselin
         up, down = X.copy(), X.copy()
         up[t, i, k] += eps
         down[t, i, k] -= eps
-        fd = (balance.value_and_grad(up, planted)[0] - balance.value_and_grad(down, planted)[0]) / (2 * eps)
+        fd = (balance.evaluate(up, planted).value - balance.evaluate(down, planted).value) / (2 * eps)
         assert G[t, i, k] == pytest.approx(fd, rel=1e-4, abs=1e-9 * max(1.0, np.abs(G).max()))
+
+
+def test_with_the_floor_forces_given_both_gradients_match_central_differences(walk, balance, baseline):
+    X = positions(balance, walk)[:30]
+    h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
+    planted = h - np.asarray(baseline.rest)[None] < 0.04
+    rng = np.random.default_rng(4)
+    lam = np.abs(rng.normal(scale=0.05, size=balance.unknowns(30)))
+    bv = balance.evaluate(X, planted, lam)
+    eps = 1e-6 / balance.metres_per_unit
+    for _ in range(20):
+        t, i, k = rng.integers(0, 30), rng.integers(0, len(balance.names)), rng.integers(0, 3)
+        up, down = X.copy(), X.copy()
+        up[t, i, k] += eps
+        down[t, i, k] -= eps
+        fd = (balance.evaluate(up, planted, lam).value - balance.evaluate(down, planted, lam).value) / (2 * eps)
+        assert bv.grad[t, i, k] == pytest.approx(fd, rel=1e-4, abs=1e-9 * max(1.0, np.abs(bv.grad).max()))
+    for _ in range(20):
+        t, j = rng.integers(0, lam.shape[0]), rng.integers(0, lam.shape[1])
+        up, down = lam.copy(), lam.copy()
+        up[t, j] += 1e-6
+        down[t, j] -= 1e-6
+        fd = (balance.evaluate(X, planted, up).value - balance.evaluate(X, planted, down).value) / 2e-6
+        assert bv.lam_grad[t, j] == pytest.approx(fd, rel=1e-4, abs=1e-9 * max(1.0, np.abs(bv.lam_grad).max()))
+
+
+def test_the_solved_floor_forces_minimise_the_term(walk, balance, baseline):
+    """The term with the forces solved for is the least over forces: any other non-negative forces give more."""
+    X = positions(balance, walk)[:30]
+    h = (X[:, : balance.feet, baseline.up] - baseline.floor) * baseline.metres_per_unit
+    planted = h - np.asarray(baseline.rest)[None] < 0.04
+    best = balance.evaluate(X, planted)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        other = np.maximum(best.lam + rng.normal(scale=1e-3, size=best.lam.shape), 0.0)
+        assert balance.evaluate(X, planted, other).value >= best.value - 1e-15
 
 
 def test_the_floor_solver_reaches_the_same_optimum_from_a_warm_start():
@@ -177,5 +214,5 @@ def test_the_balance_term_lowers_what_the_floor_cannot_give(model):
     for weight in (0.0, 100.0):
         X, d = solve(model, scene, base, dataclasses.replace(ConstraintWeights(), balance=weight))
         motion = draft.motion.replace(values=with_channels(model, draft.motion, X, d))
-        out.append(b.value_and_grad(positions(b, motion), held)[0])
+        out.append(b.evaluate(positions(b, motion), held).value)
     assert out[1] < 0.5 * out[0]

@@ -25,7 +25,7 @@ def friction_pyramid(mu: float, edges: int, up: int = 2, horizontal: tuple[int, 
 
 
 def nonnegative_least_squares(
-    A: np.ndarray, b: np.ndarray, ridge: float = RIDGE, *, start: np.ndarray | None = None, iterations: int = 100
+    A: np.ndarray, b: np.ndarray, ridge: float = RIDGE, *, start: np.ndarray | None = None
 ) -> np.ndarray:
     """``argmin |A x - b|^2 + ridge |x|^2`` over ``x >= 0`` (``ridge > 0``) for a batch of problems, through their duals.
 
@@ -59,7 +59,7 @@ def nonnegative_least_squares(
     busy = np.ones(F, dtype=bool)
     previous = np.zeros((F, n), dtype=bool)
     eye = np.eye(k)
-    for it in range(iterations):
+    for it in range(100):
         idx = np.flatnonzero(busy)
         if not idx.size:
             break

@@ -104,7 +104,6 @@ class Balance:
     edges: int = EDGES
     ridge: float = RIDGE
     robust: float = ROBUST
-    inner: int = 100
 
     @classmethod
     def of(cls, skeleton: Skeleton, points: tuple[str, ...], *, up: int, horizontal: tuple[int, int], floor: float,
@@ -126,29 +125,35 @@ class Balance:
             height=standing_height(skeleton),
         )  # fmt: skip
 
-    def value_and_grad(
-        self, positions: np.ndarray, planted: np.ndarray, start: np.ndarray | None = None
-    ) -> tuple[float, np.ndarray, np.ndarray]:
-        """The term, its gradient (T, len(names), 3) against ``positions`` (skeleton units), and ``r`` per frame.
+    def unknowns(self, frames: int) -> tuple[int, int]:
+        """The shape of the floor's ``lambda`` for a motion of ``frames`` frames: (frames with a full window, feet x edges)."""
+        return max(frames - 2 * (WINDOW // 2 + 1), 0), self.feet * self.edges
+
+    def evaluate(
+        self, positions: np.ndarray, planted: np.ndarray, lam: np.ndarray | None = None, start: np.ndarray | None = None
+    ) -> BalanceValue:
+        """The term at ``positions`` (T, len(names), 3), skeleton units, and its gradients.
 
         ``planted`` (T, feet): which foot points the floor may push in each
-        frame; ``start``: a previous call's ``r`` to start the floor's
-        least squares from (an optimiser's last step: the same optimum, sooner).
-        Fewer than 7 frames: no frame has a full window, the term is 0.
+        frame. ``lam`` (:meth:`unknowns`): the floor's forces to use, for
+        an optimiser that solves for them with the motion (the term's minimum
+        over them is the module docstring's); without it they are solved
+        for (non-negative least squares, from ``start``: a previous call's
+        residuals, the same optimum sooner) and the gradient is the
+        envelope theorem's. Fewer than 7 frames: no frame has a full window, the term is 0.
         """
         X = np.asarray(positions, dtype=np.float64)
         T = X.shape[0]
         kernel = acceleration_kernel(self.fps)
         n = len(kernel)
         h = n // 2
-        grad = np.zeros_like(X)
-        if T < n:
-            return 0.0, grad, np.zeros((0, 6))
+        Tv, cols = self.unknowns(T)
+        if Tv == 0:
+            return BalanceValue(0.0, np.zeros_like(X), np.zeros((0, 6)), np.zeros((0, cols)), np.zeros((0, cols)))
         mpu = self.metres_per_unit
         Q = X * mpu
-        f = self.fraction[None, :, None]
-        q = Q[:, self.starts] + f * (Q[:, self.ends] - Q[:, self.starts])  # (T, E, 3)
-        Tv = T - n + 1
+        spread = self._spread(len(self.names))
+        q = spread.T @ Q  # (T, E, 3): each mass at its centre
         acc = sum(kernel[j] * q[j : j + Tv] for j in range(n))  # (Tv, E, 3): frames h .. T-h-1
         g = np.zeros(3)
         g[self.up] = -GRAVITY
@@ -157,10 +162,10 @@ class Balance:
         weight = total * GRAVITY
         at = acc - g
         qc = q[h : h + Tv]
-        c = np.einsum("e,tei->ti", m, qc) / total
+        c = m @ qc / total
         arm = qc - c[:, None, :]
-        F = np.einsum("e,tei->ti", m, at)
-        M = np.einsum("e,tei->ti", m, np.cross(arm, at))
+        F = m @ at
+        M = m @ np.cross(arm, at)
         # the floor's wrench per unit lambda: each planted point's pyramid edges, in body weights
         edges = friction_pyramid(self.mu, self.edges, self.up, self.horizontal)
         s = Q[h : h + Tv, : self.feet].copy()
@@ -169,23 +174,26 @@ class Balance:
         on = np.asarray(planted, dtype=bool)[h : h + Tv]
         P, Ne = self.feet, len(edges)
         Wf, Wm = 1.0 / weight, 1.0 / (weight * self.height)
-        force_cols = np.broadcast_to(edges[None, None], (Tv, P, Ne, 3)) * weight
-        moment_cols = np.cross(lever[:, :, None, :], force_cols)
-        A = np.concatenate([force_cols * Wf, moment_cols * Wm], axis=-1)  # (Tv, P, Ne, 6)
-        A = A * on[:, :, None, None]
-        A = A.reshape(Tv, P * Ne, 6).transpose(0, 2, 1)  # (Tv, 6, P Ne)
+        moment_cols = np.cross(lever[:, :, None, :], edges[None, None]) * weight  # (Tv, P, Ne, 3)
+        A = np.concatenate([np.broadcast_to(edges[None, None] * weight * Wf, moment_cols.shape), moment_cols * Wm],
+                           axis=-1)  # (Tv, P, Ne, 6)  # fmt: skip
+        A = (A * on[:, :, None, None]).reshape(Tv, P * Ne, 6).transpose(0, 2, 1)  # (Tv, 6, P Ne)
         b = np.concatenate([F * Wf, M * Wm], axis=1)
-        lam = nonnegative_least_squares(A, b, self.ridge, start=start, iterations=self.inner)
-        r = b - np.einsum("tkn,tn->tk", A, lam)
+        solved = lam is None
+        if solved:
+            lam = nonnegative_least_squares(A, b, self.ridge, start=start)
+        lam = np.asarray(lam, dtype=np.float64).reshape(Tv, P * Ne)
+        r = b - (A @ lam[..., None])[..., 0]
         J = np.sum(r * r, axis=1) + self.ridge * np.sum(lam * lam, axis=1)
         d2 = self.robust**2
         root = np.sqrt(1.0 + J / d2)
         value = float(np.mean(2.0 * d2 * (root - 1.0)))  # J where J is small, 2 delta sqrt(J) where it is large
-        # the gradient, lambda held (the envelope theorem): per unit of F and of M
+        # the gradient, lambda held (at the optimum: the envelope theorem): per unit of F and of M
         scale = (1.0 / root / Tv)[:, None]
         phi = 2.0 * Wf * r[:, :3] * scale
         rho = 2.0 * Wm * r[:, 3:] * scale
-        forces = np.einsum("tpe,ei->tpi", lam.reshape(Tv, P, Ne), edges) * weight  # (Tv, P, 3), newtons
+        lam_grad = np.zeros_like(lam) if solved else scale * 2.0 * (self.ridge * lam - (r[:, None, :] @ A)[:, 0])
+        forces = lam.reshape(Tv, P, Ne) @ edges * (weight * on[..., None])  # (Tv, P, 3), N
         g_at = m[None, :, None] * (phi[:, None, :] + np.cross(rho[:, None, :], arm))  # d/d (a_e - g)
         g_q = np.zeros_like(q)
         g_q[h : h + Tv] += m[None, :, None] * np.cross(at, rho[:, None, :])
@@ -195,11 +203,39 @@ class Balance:
             g_q[j : j + Tv] += kernel[j] * g_at
         g_s = -np.cross(forces, rho[:, None, :])
         g_s[..., self.up] = 0.0  # the sole is on the floor, wherever the point is above it
-        G = np.zeros_like(Q)
-        np.add.at(G, (slice(None), self.starts), (1.0 - f) * g_q)
-        np.add.at(G, (slice(None), self.ends), f * g_q)
+        G = spread @ g_q
         G[h : h + Tv, : self.feet] += g_s
-        return value, G * mpu, r
+        return BalanceValue(value, G * mpu, r, lam, lam_grad)
+
+    def _spread(self, N: int) -> np.ndarray:
+        """(N, E): how each point's position enters each mass's centre."""
+        out = np.zeros((N, len(self.mass)))
+        E = np.arange(len(self.mass))
+        np.add.at(out, (self.starts, E), 1.0 - self.fraction)
+        np.add.at(out, (self.ends, E), self.fraction)
+        return out
 
 
-__all__ = ["Balance", "EDGES", "ROBUST", "acceleration_kernel"]
+@dataclass(frozen=True)
+class BalanceValue:
+    """:meth:`Balance.evaluate`'s result.
+
+    Attributes
+    ----------
+    value : float
+    grad : ndarray, shape (T, len(names), 3)
+        Against the positions, skeleton units.
+    residual : ndarray, shape (frames, 6)
+        ``r`` per frame with a full window: force (body weights) then torque (body weight x height).
+    lam, lam_grad : ndarray, shape :meth:`Balance.unknowns`
+        The floor's forces used and the gradient against them (zero where they were solved for).
+    """
+
+    value: float
+    grad: np.ndarray
+    residual: np.ndarray
+    lam: np.ndarray
+    lam_grad: np.ndarray
+
+
+__all__ = ["Balance", "BalanceValue", "EDGES", "ROBUST", "acceleration_kernel"]

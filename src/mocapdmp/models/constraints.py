@@ -351,9 +351,10 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         loss += (w.floor * float(np.sum(below**2)) + w.rest * float(np.sum(c * off**2))) / (sf**2 * T * P)
         G = np.zeros_like(body)
         if balance is not None:
-            value, gb, warm[0] = balance.value_and_grad(body, held, warm[0])
-            loss += w.balance * value
-            G += w.balance * gb
+            bv = balance.evaluate(body, held, start=warm[0])
+            warm[0] = bv.residual
+            loss += w.balance * bv.value
+            G += w.balance * bv.grad
         G[:, :P, up] += (2.0 * w.floor * below + 2.0 * w.rest * c * off) * mpu / (sf**2 * T * P)
         if T > 1:
             step = (pos[1:][..., hor] - pos[:-1][..., hor]) * mpu
