@@ -232,3 +232,28 @@ def test_sigint_from_outside_leaves_files_whole(cmu35, tmp_path):
             assert code == 0 and f"m{k}" in names, (code, err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.amc", "d.h5"]
     assert 130 in codes
+
+
+def test_ctrl_c_inside_a_finaliser_is_delivered_again():
+    """Python only reports a KeyboardInterrupt raised in a finaliser or weakref callback ("Exception ignored in");
+    the command line delivers it again, where the command can stop in one line."""
+    code = textwrap.dedent(
+        """
+        import sys, time
+        import mocapdmp.cli
+
+        class Finaliser:
+            def __del__(self):
+                raise KeyboardInterrupt
+
+        try:
+            Finaliser()
+            for _ in range(1000):
+                time.sleep(0.001)
+        except KeyboardInterrupt:
+            print("delivered")
+        """
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and proc.stdout.strip() == "delivered", proc.stderr
+    assert "Exception ignored" not in proc.stderr

@@ -160,6 +160,25 @@ def test_the_solved_floor_forces_minimise_the_term(walk, balance, baseline):
         assert balance.evaluate(X, planted, other).value >= best.value - 1e-15
 
 
+def test_at_120_fps_every_fourth_frame_is_judged_and_the_gradient_still_matches_central_differences():
+    b = toy(fps=120.0)
+    T = 40
+    X = toy_positions(T, [0.05, 0.0, 1.0])
+    rng = np.random.default_rng(6)
+    X[:, 4:] += np.cumsum(rng.normal(scale=2e-3, size=(T, 2, 3)), axis=0)  # a wandering body
+    planted = rng.random((T, 4)) < 0.6
+    assert list(b.judged(T)) == list(range(3, 37, 4))
+    bv = b.evaluate(X, planted)
+    assert bv.residual.shape == (9, 6)
+    for _ in range(30):
+        t, i, k = rng.integers(0, T), rng.integers(0, 6), rng.integers(0, 3)
+        up, down = X.copy(), X.copy()
+        up[t, i, k] += 1e-7
+        down[t, i, k] -= 1e-7
+        fd = (b.evaluate(up, planted).value - b.evaluate(down, planted).value) / 2e-7
+        assert bv.grad[t, i, k] == pytest.approx(fd, rel=1e-4, abs=1e-9 * max(1.0, np.abs(bv.grad).max()))
+
+
 def test_the_floor_solver_reaches_the_same_optimum_from_a_warm_start():
     rng = np.random.default_rng(0)
     A = np.abs(rng.normal(size=(50, 6, 24)))

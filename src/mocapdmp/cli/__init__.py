@@ -14,6 +14,30 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+
+def _redeliver_interrupts(unraisable: Any, _default: Any = sys.unraisablehook) -> None:
+    """Ctrl-C that lands in a finaliser or a weakref callback (which Python only reports as ignored) is delivered again.
+
+    Python cannot raise from those callbacks: it would print "Exception
+    ignored in ..." with a traceback and go on as if the key had never been
+    pressed. Simulating the signal once more, a moment later from another
+    thread (in this one it would land in the same callback), lets it arrive
+    where the command can act on it (one line, exit 130, files whole).
+    """
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) or unraisable.exc_type is KeyboardInterrupt:
+        import _thread
+        import signal
+        import threading
+
+        timer = threading.Timer(0.01, _thread.interrupt_main, args=(signal.SIGINT,))
+        timer.daemon = True
+        timer.start()
+        return
+    _default(unraisable)
+
+
+sys.unraisablehook = _redeliver_interrupts
+
 try:
     from .commands import run
 except KeyboardInterrupt:

@@ -10,7 +10,7 @@ its centre of pressure left the feet (docs/benchmarks.md, dynamics and
 tune_constraints). This term puts that measurement's model inside the
 constraints, in the form that has an exact gradient.
 
-For frames ``t`` with a full filter window, with the body as point masses
+For frames ``t`` with a full filter window (at most :data:`RATE` a second), with the body as point masses
 ``m_e`` (de Leva's segments, :func:`~mocapdmp.core.anthropometry.body_masses`,
 each at its centre of mass along its bone) at ``q_e(t)`` (metres):
 
@@ -28,7 +28,7 @@ each at its centre of mass along its bone) at ``q_e(t)`` (metres):
 4. the residual ``r(t) = W (w - w_floor)``, forces in body weights and
    torques in body weight times standing height (as the measurement), with
    ``lambda`` the non-negative least squares optimum
-   (:func:`~mocapdmp.core.nnls.nonnegative_least_squares`, ridge ``1e-6``).
+   (:func:`~mocapdmp.core.nnls.nonnegative_least_squares`, ridge :data:`BALANCE_RIDGE`).
 
 The term is the mean over those frames of ``2 delta^2 (sqrt(1 + J / delta^2) - 1)``
 (pseudo-Huber: about ``J`` for a small residual, growing as ``|r|`` beyond
@@ -58,6 +58,12 @@ EDGES = 8
 """Edges of the friction pyramid the term uses (the measurement's 16 cost more and change little: cos(pi/8) = 92%)."""
 
 
+BALANCE_RIDGE = 1e-4
+"""The floor's least squares' ridge here (the measurement's is 1e-6): it spreads the load over the points a little
+more, changes the cost by about 1e-6 of a body weight squared, and ends the least squares in two thirds of the steps."""
+RATE = 30.0
+"""Frames per second the term judges at most (a 120 fps motion every 4th frame): the body's momentum changes over
+tenths of a second, and the floor's least squares is the term's cost."""
 ROBUST = 0.1
 """Body weights of residual beyond which a frame's cost grows only linearly (pseudo-Huber): a frame no body could
 perform (a run slowed to a quarter of its pace has flights without the time to fall) is not worth sliding the
@@ -102,7 +108,7 @@ class Balance:
     height: float
     mu: float = FRICTION
     edges: int = EDGES
-    ridge: float = RIDGE
+    ridge: float = BALANCE_RIDGE
     robust: float = ROBUST
 
     @classmethod
@@ -125,9 +131,19 @@ class Balance:
             height=standing_height(skeleton),
         )  # fmt: skip
 
+    @property
+    def stride(self) -> int:
+        """Every how many frames the term looks (at most :data:`RATE` frames per second: 4 at 120 fps)."""
+        return max(1, int(round(self.fps / RATE)))
+
+    def judged(self, frames: int) -> np.ndarray:
+        """The frames the term judges in a motion of ``frames`` frames: those with a full window, every :attr:`stride`."""
+        h = WINDOW // 2 + 1
+        return np.arange(h, frames - h, self.stride)
+
     def unknowns(self, frames: int) -> tuple[int, int]:
-        """The shape of the floor's ``lambda`` for a motion of ``frames`` frames: (frames with a full window, feet x edges)."""
-        return max(frames - 2 * (WINDOW // 2 + 1), 0), self.feet * self.edges
+        """The shape of the floor's ``lambda`` for a motion of ``frames`` frames: (:meth:`judged` frames, feet x edges)."""
+        return len(self.judged(frames)), self.feet * self.edges
 
     def evaluate(
         self, positions: np.ndarray, planted: np.ndarray, lam: np.ndarray | None = None, start: np.ndarray | None = None
@@ -147,6 +163,7 @@ class Balance:
         kernel = acceleration_kernel(self.fps)
         n = len(kernel)
         h = n // 2
+        at_ = self.judged(T)
         Tv, cols = self.unknowns(T)
         if Tv == 0:
             return BalanceValue(0.0, np.zeros_like(X), np.zeros((0, 6)), np.zeros((0, cols)), np.zeros((0, cols)))
@@ -154,24 +171,24 @@ class Balance:
         Q = X * mpu
         spread = self._spread(len(self.names))
         q = spread.T @ Q  # (T, E, 3): each mass at its centre
-        acc = sum(kernel[j] * q[j : j + Tv] for j in range(n))  # (Tv, E, 3): frames h .. T-h-1
+        acc = sum(kernel[j] * q[at_ + j - h] for j in range(n))  # (Tv, E, 3): the judged frames
         g = np.zeros(3)
         g[self.up] = -GRAVITY
         m = self.mass
         total = float(m.sum())
         weight = total * GRAVITY
         at = acc - g
-        qc = q[h : h + Tv]
+        qc = q[at_]
         c = m @ qc / total
         arm = qc - c[:, None, :]
         F = m @ at
         M = m @ np.cross(arm, at)
         # the floor's wrench per unit lambda: each planted point's pyramid edges, in body weights
         edges = friction_pyramid(self.mu, self.edges, self.up, self.horizontal)
-        s = Q[h : h + Tv, : self.feet].copy()
+        s = Q[at_, : self.feet]
         s[..., self.up] = self.floor * mpu
         lever = s - c[:, None, :]  # (Tv, P, 3)
-        on = np.asarray(planted, dtype=bool)[h : h + Tv]
+        on = np.asarray(planted, dtype=bool)[at_]
         P, Ne = self.feet, len(edges)
         Wf, Wm = 1.0 / weight, 1.0 / (weight * self.height)
         moment_cols = np.cross(lever[:, :, None, :], edges[None, None]) * weight  # (Tv, P, Ne, 3)
@@ -196,15 +213,15 @@ class Balance:
         forces = lam.reshape(Tv, P, Ne) @ edges * (weight * on[..., None])  # (Tv, P, 3), N
         g_at = m[None, :, None] * (phi[:, None, :] + np.cross(rho[:, None, :], arm))  # d/d (a_e - g)
         g_q = np.zeros_like(q)
-        g_q[h : h + Tv] += m[None, :, None] * np.cross(at, rho[:, None, :])
+        g_q[at_] += m[None, :, None] * np.cross(at, rho[:, None, :])
         g_c = np.cross(forces.sum(axis=1) - F, rho)  # (F_floor - F) x rho
-        g_q[h : h + Tv] += (m / total)[None, :, None] * g_c[:, None, :]
+        g_q[at_] += (m / total)[None, :, None] * g_c[:, None, :]
         for j in range(n):
-            g_q[j : j + Tv] += kernel[j] * g_at
+            g_q[at_ + j - h] += kernel[j] * g_at  # the judged frames are apart: no index twice
         g_s = -np.cross(forces, rho[:, None, :])
         g_s[..., self.up] = 0.0  # the sole is on the floor, wherever the point is above it
         G = spread @ g_q
-        G[h : h + Tv, : self.feet] += g_s
+        G[at_, : self.feet] += g_s
         return BalanceValue(value, G * mpu, r, lam, lam_grad)
 
     def _spread(self, N: int) -> np.ndarray:
@@ -238,4 +255,4 @@ class BalanceValue:
     lam_grad: np.ndarray
 
 
-__all__ = ["Balance", "BalanceValue", "EDGES", "ROBUST", "acceleration_kernel"]
+__all__ = ["BALANCE_RIDGE", "Balance", "BalanceValue", "EDGES", "RATE", "ROBUST", "acceleration_kernel"]
