@@ -76,7 +76,7 @@ def main() -> None:
         allowance[label] = 1.25 * src + 0.02
         rows.append([f"source {label}s", label, "-", f"{src:.3f}", f"{np.mean([x.residual_torque_mean_bwh for x in d]):.3f}",
                      f"{np.mean([x.com_residual_mean_bw for x in d]):.3f}", "-", "-", "-", "-", "-", "-"])  # fmt: skip
-    issue22 = ConstraintWeights(root=1.0, slide=3.0, limits=100.0)  # the weights before this choice (issue 22)
+    issue22 = ConstraintWeights(root=1.0, slide=3.0, limits=100.0, skim=1.0, balance=0.0)  # the weights of issue 22
     scored = []
     raw: dict[str, np.ndarray] = {}
     angles = [i for i, c in enumerate(model.skeleton.channels) if c.rsplit(".", 1)[-1] in ("rx", "ry", "rz")]
