@@ -49,9 +49,11 @@ def positions(balance, motion):
     return kin.positions(kin.values_of(motion))
 
 
-def test_the_acceleration_kernel_is_exact_for_a_quadratic_path():
-    k = acceleration_kernel(30.0)
-    t = (np.arange(len(k)) - len(k) // 2) / 30.0
+@pytest.mark.parametrize("fps, spacing, taps", [(30.0, 1, 7), (120.0, 4, 27), (60.0, 2, 13)])
+def test_the_acceleration_kernel_is_exact_for_a_quadratic_path(fps, spacing, taps):
+    k = acceleration_kernel(fps, spacing=spacing)
+    assert len(k) == taps
+    t = (np.arange(len(k)) - len(k) // 2) / fps
     assert np.sum(k * (1.5 * t**2 - 2.0 * t + 0.3)) == pytest.approx(3.0, rel=1e-9)  # x'' = 2 * 1.5
     assert abs(np.sum(k)) < 1e-9
 
@@ -162,12 +164,12 @@ def test_the_solved_floor_forces_minimise_the_term(walk, balance, baseline):
 
 def test_at_120_fps_every_fourth_frame_is_judged_and_the_gradient_still_matches_central_differences():
     b = toy(fps=120.0)
-    T = 40
+    T = 60
     X = toy_positions(T, [0.05, 0.0, 1.0])
     rng = np.random.default_rng(6)
     X[:, 4:] += np.cumsum(rng.normal(scale=2e-3, size=(T, 2, 3)), axis=0)  # a wandering body
     planted = rng.random((T, 4)) < 0.6
-    assert list(b.judged(T)) == list(range(3, 37, 4))
+    assert list(b.judged(T)) == list(range(13, 47, 4))  # a 27-tap kernel: 30 fps's seven, 4 frames apart
     bv = b.evaluate(X, planted)
     assert bv.residual.shape == (9, 6)
     for _ in range(30):
@@ -204,9 +206,11 @@ def _scene(model, frames=24):
     )  # fmt: skip
 
 
-def test_the_objective_gradient_with_balance_matches_central_differences(model):
-    """Every term at once (data, floor, rest, slide, skim, limits, steps, smoothness, root, residual, balance)."""
-    scene = _scene(model)
+@pytest.mark.parametrize("fps", [30.0, 120.0])
+def test_the_objective_gradient_with_balance_matches_central_differences(model, fps):
+    """Every term at once (data, floor, rest, slide, skim, limits, steps, smoothness, root, residual, balance), at the
+    model's rate and at one where the per-frame scales and the balance's spacing change."""
+    scene = dataclasses.replace(_scene(model, frames=24 if fps == 30.0 else 40), fps=fps)
     weights = dataclasses.replace(ConstraintWeights(), balance=100.0)
     problem = build_problem(model, scene, model.grounding.baseline, weights)
     rng = np.random.default_rng(1)

@@ -16,7 +16,10 @@ each at its centre of mass along its bone) at ``q_e(t)`` (metres):
 
 1. ``a_e(t)``: the 5-frame moving average, then a central second difference,
    at the frame rate (the measurement's filter,
-   :func:`mocapdmp.core.com.smoothed_derivatives`; one 7-tap kernel);
+   :func:`mocapdmp.core.com.smoothed_derivatives`; one 7-tap kernel); above
+   :data:`RATE` frames a second, the same on the path sampled at that rate
+   (:func:`acceleration_kernel`'s ``spacing``: a 120 fps motion is judged
+   every 4th frame, as at 30 fps);
 2. the wrench the body needs about its centre of mass ``c(t)``:
    ``F = sum m_e (a_e - g)``, ``M = sum m_e (q_e - c) x (a_e - g)``
    (point masses: the segments' own spin is left out);
@@ -70,10 +73,20 @@ perform (a run slowed to a quarter of its pace has flights without the time to f
 planted feet for."""
 
 
-def acceleration_kernel(fps: float, window: int = WINDOW) -> np.ndarray:
-    """The 7 taps (for 5 frames of average) that give a path's smoothed second derivative at its middle frame."""
-    ma = np.full(window, 1.0 / window)
-    return np.convolve(ma, np.array([1.0, -2.0, 1.0])) * float(fps) ** 2
+def acceleration_kernel(fps: float, window: int = WINDOW, spacing: int = 1) -> np.ndarray:
+    """The taps that give a path's smoothed second derivative at its middle frame.
+
+    ``spacing`` 1: the ``window``-frame moving average, then a central
+    second difference (7 taps for 5 frames). ``spacing`` s: the same on the
+    path sampled every s frames (a ``window * s``-frame average, one less where that is even, differences
+    s frames apart), so a 120 fps motion at spacing 4 is judged as at 30 fps.
+    Exact for a quadratic path.
+    """
+    width = window * spacing - (1 - window * spacing % 2)  # odd: centred on a frame
+    ma = np.full(width, 1.0 / width)
+    diff = np.zeros(2 * spacing + 1)
+    diff[[0, spacing, 2 * spacing]] = [1.0, -2.0, 1.0]
+    return np.convolve(ma, diff) * (float(fps) / spacing) ** 2
 
 
 @dataclass(frozen=True)
@@ -138,7 +151,7 @@ class Balance:
 
     def judged(self, frames: int) -> np.ndarray:
         """The frames the term judges in a motion of ``frames`` frames: those with a full window, every :attr:`stride`."""
-        h = WINDOW // 2 + 1
+        h = len(acceleration_kernel(self.fps, spacing=self.stride)) // 2
         return np.arange(h, frames - h, self.stride)
 
     def unknowns(self, frames: int) -> tuple[int, int]:
@@ -160,7 +173,7 @@ class Balance:
         """
         X = np.asarray(positions, dtype=np.float64)
         T = X.shape[0]
-        kernel = acceleration_kernel(self.fps)
+        kernel = acceleration_kernel(self.fps, spacing=self.stride)
         n = len(kernel)
         h = n // 2
         at_ = self.judged(T)

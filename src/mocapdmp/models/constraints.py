@@ -48,7 +48,9 @@ unit, and more where it bends, so the latent path does what it can first; and ba
 (:mod:`mocapdmp.models.balance`): the share of the body's change of momentum
 that the planted feet, pushing inside the friction cone, could not give
 (in a flight, all of it but gravity's), in body weights, so the motion is
-one a body could perform. The scales are :data:`SCALES`, the weights
+one a body could perform. The scales are :data:`SCALES` (the differences between frames
+in them and in the smoothness terms are meant at 30 fps: a 120 fps motion pays the same for the same
+speeds and accelerations), the weights
 :class:`ConstraintWeights`; the gradient is exact (the decoder's
 ``decode_vjp`` and the kinematics' VJP: tested against central
 differences).
@@ -79,7 +81,11 @@ from .rootmotion import DERIVED, travel_axes
 
 SCALES = {"floor": 0.01, "slide": 0.005, "root": 0.01}
 """Metres: a centimetre below the floor or off the rest height, 5 mm of sliding per frame, a centimetre of root
-correction's second difference, each cost as much as one normalised unit of the data term."""
+correction's second difference, each cost as much as one normalised unit of the data term; the per-frame ones at
+:data:`SCALE_RATE` (at another frame rate they are the same speed, 0.15 m/s, and acceleration, 9 m/s^2)."""
+SCALE_RATE = 30.0
+"""Frames per second at which :data:`SCALES`' per-frame lengths are meant (a 120 fps motion's step of a sliding
+foot is a quarter of a 30 fps one's at the same speed: held to 5 mm a frame, it could slide four times as fast)."""
 LIMIT_INSIDE = 0.1
 """Degrees inside an ASF limit the constraint aims for: a soft penalty leaves what it balances just beyond its edge."""
 BVH_MARGIN = 5.0
@@ -314,7 +320,8 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
     C = len(mcols)
     sz = float(np.var(Z0)) + 1e-9
     d2Z0 = np.diff(Z0, 2, axis=0)
-    sf, ss, sd = SCALES["floor"], SCALES["slide"], SCALES["root"] / mpu
+    per_frame = SCALE_RATE / scene.fps
+    sf, ss, sd = SCALES["floor"], SCALES["slide"] * per_frame, SCALES["root"] / mpu * per_frame**2
     w = weights
     n_z, n_d = T * K, T * 3
 
@@ -395,9 +402,9 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         loss += w.residual * float(np.sum(q * q)) / (T * C)
         gE = gX * free + 2.0 * w.residual * q / std / (T * C)
         if T > 2:
-            e2 = np.diff(E, 2, axis=0) / std
+            e2 = np.diff(E, 2, axis=0) / (std * per_frame**2)  # bending per SCALE_RATE frame, at any frame rate
             loss += w.residual_smooth * float(np.sum(e2 * e2)) / (T * C)
-            g2 = 2.0 * w.residual_smooth * e2 / std / (T * C)
+            g2 = 2.0 * w.residual_smooth * e2 / (std * per_frame**2) / (T * C)
             gE[:-2] += g2
             gE[1:-1] -= 2.0 * g2
             gE[2:] += g2
@@ -405,9 +412,9 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         gZ = np.zeros_like(Z)
         # no new jumps in the latent path
         if T > 2:
-            e = np.diff(Z, 2, axis=0) - d2Z0
+            e = (np.diff(Z, 2, axis=0) - d2Z0) / per_frame**2
             loss += w.smooth * float(np.sum(e * e)) / (T * K * sz)
-            ge = 2.0 * w.smooth * e / (T * K * sz)
+            ge = 2.0 * w.smooth * e / (T * K * sz) / per_frame**2
             gZ[:-2] += ge
             gZ[1:-1] -= 2.0 * ge
             gZ[2:] += ge
@@ -422,8 +429,9 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
             gd[2:] += ga
         if T > 1:
             a1 = np.diff(d, axis=0)
-            loss += w.root_speed * float(np.sum(a1 * a1)) / (T * sd**2)
-            g1 = 2.0 * w.root_speed * a1 / (T * sd**2)
+            sv = sd / per_frame  # a speed: one frame's step at SCALE_RATE
+            loss += w.root_speed * float(np.sum(a1 * a1)) / (T * sv**2)
+            g1 = 2.0 * w.root_speed * a1 / (T * sv**2)
             gd[:-1] -= g1
             gd[1:] += g1
         gd *= free_root
