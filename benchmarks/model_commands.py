@@ -103,7 +103,8 @@ def main() -> None:
     for name in names:
         row = [f"`{name}`", *(f"{wall[(name, k)]:.2f} / {cpu[(name, k)]:.2f}" for k in trees)]
         if args.before:
-            row.append(f"{wall[(name, args.before_label)] / wall[(name, 'now')]:.1f}x faster")
+            ratio = wall[(name, args.before_label)] / wall[(name, "now")]
+            row.append(f"{ratio:.1f}x faster" if ratio >= 1 else f"{1 / ratio:.1f}x slower")
         rows.append(row)
     elapsed = time.perf_counter() - t_all
     body = "\n\n".join(
