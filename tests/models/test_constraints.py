@@ -1,4 +1,5 @@
-"""The latent-space constraints' objective and its balance term: exact cases and gradients against central differences."""
+"""The latent-space constraints' objective and its balance term: exact cases, gradients against central
+differences."""
 
 from __future__ import annotations
 
@@ -59,7 +60,8 @@ def test_the_acceleration_kernel_is_exact_for_a_quadratic_path(fps, spacing, tap
 
 
 def toy(fps=30.0):
-    """Four foot points at the corners of a 20 cm square on the floor (Z up, metres), one 70 kg mass between two points."""
+    """Four foot points at the corners of a 20 cm square on the floor (Z up, metres), one 70 kg mass between two
+    points."""
     return Balance(
         names=("p0", "p1", "p2", "p3", "a", "b"), feet=4, up=2, horizontal=(0, 1), floor=0.0, metres_per_unit=1.0,
         fps=fps, starts=np.array([4]), ends=np.array([5]), fraction=np.array([0.5]), mass=np.array([70.0]), height=1.7,

@@ -15,7 +15,8 @@ RIDGE = 1e-6
 
 
 def friction_pyramid(mu: float, edges: int, up: int = 2, horizontal: tuple[int, int] = (0, 1)) -> np.ndarray:
-    """Edge directions (edges, 3) of the friction pyramid about the ``up`` axis, inscribed in the cone ``|f_h| <= mu f_up``."""
+    """Edge directions (edges, 3) of the friction pyramid about the ``up`` axis, inscribed in the cone
+    ``|f_h| <= mu f_up``."""
     theta = 2 * np.pi * np.arange(edges) / edges
     out = np.zeros((edges, 3))
     out[:, horizontal[0]] = mu * np.cos(theta)

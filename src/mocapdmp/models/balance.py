@@ -150,12 +150,14 @@ class Balance:
         return max(1, int(round(self.fps / RATE)))
 
     def judged(self, frames: int) -> np.ndarray:
-        """The frames the term judges in a motion of ``frames`` frames: those with a full window, every :attr:`stride`."""
+        """The frames the term judges in a motion of ``frames`` frames: those with a full window, every
+        :attr:`stride`."""
         h = len(acceleration_kernel(self.fps, spacing=self.stride)) // 2
         return np.arange(h, frames - h, self.stride)
 
     def unknowns(self, frames: int) -> tuple[int, int]:
-        """The shape of the floor's ``lambda`` for a motion of ``frames`` frames: (:meth:`judged` frames, feet x edges)."""
+        """The shape of the floor's ``lambda`` for a motion of ``frames`` frames: (:meth:`judged` frames,
+        feet x edges)."""
         return len(self.judged(frames)), self.feet * self.edges
 
     def evaluate(
