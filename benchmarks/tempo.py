@@ -143,10 +143,12 @@ def warped(motion, w: float):  # type: ignore[no-untyped-def]
     return motion.replace(values=resample_values(motion.values, n), name=f"{motion.name}x{w:g}")
 
 
-_PROMPS: dict[tuple[int, str], object] = {}
+_PROMPS: dict[tuple[tuple[str, ...], str], object] = {}
 
 
-def promp_prediction(train_values: list[np.ndarray], truth: np.ndarray, k: int, key: tuple[int, str]) -> np.ndarray:
+def promp_prediction(
+    train_values: list[np.ndarray], truth: np.ndarray, k: int, key: tuple[tuple[str, ...], str]
+) -> np.ndarray:
     """movement_primitives' ProMP on time-normalised demonstrations, conditioned on the first k frames of ``truth``.
 
     One ProMP per fold and label (``key``), fitted on the first call: each
@@ -188,7 +190,10 @@ def score(model, train_motions, test, *, rows: list, label: str, warp: float, pe
         base = rmse(floor[OBSERVE:, rot], truth[OBSERVE:, rot])
         row["observe"] = rmse(rep_obs.generated[OBSERVE:, rot], truth[OBSERVE:, rot]) / base
         if peer:
-            pred = promp_prediction([v[:, rot] for v in raw], truth[:, rot], OBSERVE, (id(train_motions), label))
+            # keyed by the training trials' names: an id() of a list is reused once the list is gone, and a later
+            # fold then got an earlier fold's ProMP
+            fold = tuple(m.name for m in train_motions)
+            pred = promp_prediction([v[:, rot] for v in raw], truth[:, rot], OBSERVE, (fold, label))
             row["promp"] = rmse(pred[OBSERVE:], truth[OBSERVE:, rot]) / base
     rows.append(row)
 
