@@ -254,6 +254,6 @@ def test_ctrl_c_inside_a_finaliser_is_delivered_again():
             print("delivered")
         """
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)  # a hang guard only
     assert proc.returncode == 0 and proc.stdout.strip() == "delivered", proc.stderr
     assert "Exception ignored" not in proc.stderr
