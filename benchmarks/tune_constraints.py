@@ -44,7 +44,8 @@ TRIED = [{}, {"root": 10.0}, {"root": 30.0}, {"root": 100.0}, {"smooth": 10.0}, 
          {"root": 30.0, "slide": 1.0}, {"root": 10.0, "root_speed": 0.1}, {"root": 30.0, "root_speed": 0.1}, {"root": 3.0}, {"root": 5.0}, {"root": 3.0, "slide": 1.0},
          {"root": 3.0, "slide": 1.0, "limits": 10000.0},
          *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b} for b in (10.0, 30.0, 100.0, 300.0, 1000.0)),
-         *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b, "skim": 3.0} for b in (0.0, 100.0, 300.0, 1000.0))]  # fmt: skip
+         *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b, "skim": k} for k in (3.0, 10.0)
+           for b in (0.0, 100.0, 300.0, 1000.0))]  # fmt: skip
 """Each a change from the weights the constraints issue chose (``{}``: those), in the order they were tried."""
 
 
@@ -138,8 +139,8 @@ def main() -> None:
         "with `balance` add the constraints' balance term (mocapdmp.models.balance: what the planted feet could "
         "not push, in body weights, on point masses) at that weight; it does for the root residual what no "
         "weight of the kinematic terms did, at a little more change (its column); at the higher weights it moved the dmp "
-        "kinds' swinging feet along the floor, which a `skim` weight of 3 (the swing foot near the floor moves "
-        "slowly or rises) holds. The defaults: "
+        "kinds' swinging feet along the floor, which the `skim` term (the swing foot near the floor moves "
+        "slowly or rises) holds at the weights its rows show. The defaults: "
         f"balance={ConstraintWeights().balance:g}, skim={ConstraintWeights().skim:g}.",
     ])  # fmt: skip
     print(body_text)

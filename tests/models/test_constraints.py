@@ -14,7 +14,9 @@ from mocapdmp.core.measures import Baseline
 from mocapdmp.core.nnls import friction_pyramid, nonnegative_least_squares
 from mocapdmp.models import TrainConfig
 from mocapdmp.models.balance import Balance, acceleration_kernel
-from mocapdmp.models.constraints import ConstraintWeights, Scene, build_problem, modelled_channels, other_channels
+from mocapdmp.models.constraints import (
+    CLEARANCE, ConstraintWeights, Scene, build_problem, closeness, modelled_channels, other_channels,
+)
 from mocapdmp.models.generation import generate
 from mocapdmp.models.pipeline import Travel
 from mocapdmp.services import train
@@ -241,3 +243,19 @@ def test_the_balance_term_lowers_what_the_floor_cannot_give(model):
         motion = draft.motion.replace(values=with_channels(model, draft.motion, X, d))
         out.append(b.evaluate(positions(b, motion), held).value)
     assert out[1] < 0.5 * out[0]
+
+
+def test_the_skimming_ramp_is_continuously_differentiable_through_the_floor_and_the_clearance():
+    """1 on and below the floor, 0 from CLEARANCE up, its derivative that of central differences everywhere and 0 at
+    both ends (a kink there let L-BFGS park swinging feet at the clearance and stop)."""
+    h = np.concatenate([np.linspace(-0.02, 0.06, 401), [0.0, CLEARANCE]])
+    n, dn = closeness(h)
+    assert np.all(n[h <= 0] == 1.0) and np.all(n[h >= CLEARANCE] == 0.0)
+    assert np.all(np.diff(n[:401]) <= 0)
+    eps = 1e-7
+    fd = (closeness(h + eps)[0] - closeness(h - eps)[0]) / (2 * eps)
+    np.testing.assert_allclose(dn, fd, atol=1e-5 / CLEARANCE)
+    for edge in (0.0, CLEARANCE):  # one-sided slopes agree: both 0
+        left = (closeness(edge)[0] - closeness(edge - 1e-6)[0]) / 1e-6
+        right = (closeness(edge + 1e-6)[0] - closeness(edge)[0]) / 1e-6
+        assert abs(left) < 1e-3 / CLEARANCE and abs(right) < 1e-3 / CLEARANCE

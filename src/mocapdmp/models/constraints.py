@@ -35,7 +35,7 @@ term by term: stay near the model's free output ``X_0`` (in units of each
 channel's training spread ``sigma``); no foot point below the floor; a
 planted point at most :data:`REST_BAND` ``b`` above its rest height ``r`` (the training
 data's 5th percentile) and not sliding (``x^h`` its horizontal position), and a point
-that is not planted not skimming the floor (``n = relu(1 - h / CLEARANCE)``:
+that is not planted not skimming the floor (``n``: a smoothstep from 1 at the floor to 0 at :data:`CLEARANCE`, :func:`closeness`:
 a swinging foot close to the floor moves slowly or rises); the joint
 limits (ASF: the skeleton's limits widened by how far the training trials
 go beyond them; BVH, which has none: the training range of each coded
@@ -120,7 +120,8 @@ class ConstraintWeights:
     afterwards (tune_constraints.py's last rows): the balance term halves
     the root residual of the tuning walk and run and more; at ``skim`` 1 the
     per-channel DMP kinds' swinging feet, pushed to balance the body, skimmed
-    the floor at up to 0.28 m/s.
+    the floor at up to 0.28 m/s, and with the skimming term's smooth ramp
+    (:func:`closeness`) at 3 still 0.26 m/s; 10 holds them.
     """
 
     data: float = 1.0
@@ -128,7 +129,7 @@ class ConstraintWeights:
     rest: float = 1.0
     slide: float = 1.0
     slide_tolerance: float = SLIDE_TOLERANCE
-    skim: float = 3.0
+    skim: float = 10.0
     limits: float = 10000.0
     training_range: float = 100.0
     steps: float = 100.0
@@ -274,6 +275,20 @@ def _limits(model: Model, baseline: Baseline, columns: list[int]) -> tuple[np.nd
     return low, high
 
 
+def closeness(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How close each foot point is to the floor for the skimming term (1 on or below it, 0 from
+    :data:`CLEARANCE` up), and its derivative against ``h`` (metres).
+
+    A smoothstep ``u^2 (3 - 2 u)`` of ``u = clip(1 - h / CLEARANCE, 0, 1)``:
+    continuously differentiable, so the objective is too. A linear ramp's
+    kink at ``CLEARANCE`` parks swinging points exactly there, where the
+    gradient L-BFGS sees is one side's: on a Bandai run it stopped the
+    solver 44 iterations in with toes 84 mm under the floor.
+    """
+    u = np.clip(1.0 - np.asarray(h, dtype=np.float64) / CLEARANCE, 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u), -6.0 * u * (1.0 - u) / CLEARANCE
+
+
 def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: ConstraintWeights = ConstraintWeights()) -> Problem:
     """The objective of the module docstring for ``scene``."""
     sk = model.skeleton
@@ -366,8 +381,7 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         if T > 1:
             step = (pos[1:][..., hor] - pos[:-1][..., hor]) * mpu
             step2 = np.sum(step**2, axis=-1)
-            near = np.clip((CLEARANCE - h) / CLEARANCE, 0.0, 1.0)
-            dnear = np.where((h > 0.0) & (h < CLEARANCE), -1.0 / CLEARANCE, 0.0)
+            near, dnear = closeness(h)
             both_low = near[1:] * near[:-1]
             skim = (1.0 - pair) * both_low if travels else np.zeros_like(pair)
             # a planted point may roll at up to SLIDE_TOLERANCE (as the training motions' stance feet do)
