@@ -20,9 +20,11 @@ skating at most 0.25 m/s).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
 import time
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -31,6 +33,7 @@ from mocapdmp.core.contacts import learn_ground
 from mocapdmp.core.measures import Baseline, measure
 from mocapdmp.io import read_amc, read_asf
 from mocapdmp.models import TrainConfig
+from mocapdmp.models import constraints
 from mocapdmp.models.constraints import Constraints, ConstraintWeights
 from mocapdmp.models.generation import generate
 from mocapdmp.models.pipeline import Travel
@@ -47,12 +50,44 @@ TRIED = [{}, {"root": 10.0}, {"root": 30.0}, {"root": 100.0}, {"smooth": 10.0}, 
          *({"root": 3.0, "slide": 1.0, "limits": 10000.0, "balance": b, "skim": k} for k in (3.0, 10.0)
            for b in (0.0, 100.0, 300.0, 1000.0))]  # fmt: skip
 """Each a change from the weights the constraints issue chose (``{}``: those), in the order they were tried."""
+DEFAULTS = {k: getattr(ConstraintWeights(), k) for k in ("root", "slide", "limits", "balance", "skim")}
+"""The constraints' defaults, as a change of the grid above."""
+SOLVER = [{**DEFAULTS, "solver": s} for s in ("unscaled", (0.1, 1.0), (0.3, 3.0))]
+"""The defaults again with the solver's units changed (``constraints.ROOT_SCALE``, ``RESIDUAL_SCALE``; unscaled:
+skeleton units and raw channel values, as before they existed)."""
+TIE = 0.02
+"""Scores (root residual over allowance) closer than this to the lowest count as level with it."""
 
 
-def name_of(change: dict[str, float], current: ConstraintWeights) -> str:
+def name_of(change: dict[str, object], current: ConstraintWeights) -> str:
     if not change:
         return "as in issue 22 (" + ", ".join(f"{k}={getattr(current, k):g}" for k in ("root", "smooth", "slide")) + ")"
-    return ", ".join(f"{k}={v:g}" for k, v in change.items())
+    solver = change.get("solver")
+    weights = ", ".join(f"{k}={v:g}" for k, v in change.items() if k != "solver")
+    if solver is None:
+        return weights
+    units = "skeleton units" if solver == "unscaled" else "root in {:g} m, residual in {:g} spreads".format(*solver)
+    return f"the defaults, solver units: {units}"
+
+
+@contextlib.contextmanager
+def solver_units(solver: object) -> Iterator[None]:
+    """The constraints solved in other units for the block (None: as they are)."""
+    saved = constraints.ROOT_SCALE, constraints.RESIDUAL_SCALE, constraints.build_problem
+    if solver == "unscaled":
+        build = constraints.build_problem
+
+        def unscaled(*a: object, **k: object) -> constraints.Problem:
+            problem = build(*a, **k)
+            return dataclasses.replace(problem, scale=np.ones_like(problem.x0))
+
+        constraints.build_problem = unscaled
+    elif solver is not None:
+        constraints.ROOT_SCALE, constraints.RESIDUAL_SCALE = solver  # type: ignore[misc]
+    try:
+        yield
+    finally:
+        constraints.ROOT_SCALE, constraints.RESIDUAL_SCALE, constraints.build_problem = saved
 
 
 def main() -> None:
@@ -81,35 +116,42 @@ def main() -> None:
     scored = []
     raw: dict[str, np.ndarray] = {}
     angles = [i for i, c in enumerate(model.skeleton.channels) if c.rsplit(".", 1)[-1] in ("rx", "ry", "rz")]
-    for change in [None, *TRIED]:
+    solved = []
+    for change in [None, *TRIED, *SOLVER]:
         score, ok = [], True
-        for label in ("walk", "run"):
-            steps = [Travel()] if change is None else [Travel(), Constraints(weights=dataclasses.replace(issue22, **change))]
-            m = generate(model, label, frames=150, steps=steps).motion
-            values = m.values[:, [m.channels.index(model.skeleton.channels[i]) for i in angles]]
-            if change is None:
-                raw[label] = values
-            moved = float(np.sqrt(np.mean((values - raw[label]) ** 2)))
-            r = measure(m, base, ground=ground)
-            dy = motion_dynamics(m, g, body).summary()
-            checks = r.frames_below == 0 and r.skating <= 0.25 and r.limit_excess <= 1e-6 and r.step_ratio <= 1
-            kinds = []
-            for other in others.values():
-                o = measure(generate(other, label, frames=150, steps=steps).motion, base, ground=ground)
-                kinds.append((o.skating, o.frames_below))
-            worst = max(k[0] for k in kinds)
-            feet = all(b == 0 for _, b in kinds) and worst <= 0.25
-            ok &= checks and feet
-            score.append(dy.residual_mean_bw / allowance[label])
-            rows.append(["raw (`--contacts off`)" if change is None else name_of(change, issue22), label,
-                         f"{moved:.2f}", f"{dy.residual_mean_bw:.3f}", f"{dy.residual_torque_mean_bwh:.3f}", f"{r.com_residual:.3f}",
-                         r.frames_below, f"{r.skating:.3f}", f"{r.limit_excess:.2f}", f"{r.step_ratio:.2f}",
-                         "met" if checks else "NOT met",
-                         f"{worst:.3f}, {sum(b for _, b in kinds)} below" + ("" if feet or change is None else " (NOT met)")])  # fmt: skip
-        if change is not None and ok:
+        solver = None if change is None else change.get("solver")
+        weights = {k: v for k, v in (change or {}).items() if k != "solver"}
+        with solver_units(solver):
+            for label in ("walk", "run"):
+                steps = [Travel()] if change is None else [Travel(), Constraints(weights=dataclasses.replace(issue22, **weights))]
+                m = generate(model, label, frames=150, steps=steps).motion
+                values = m.values[:, [m.channels.index(model.skeleton.channels[i]) for i in angles]]
+                if change is None:
+                    raw[label] = values
+                moved = float(np.sqrt(np.mean((values - raw[label]) ** 2)))
+                r = measure(m, base, ground=ground)
+                dy = motion_dynamics(m, g, body).summary()
+                checks = r.frames_below == 0 and r.skating <= 0.25 and r.limit_excess <= 1e-6 and r.step_ratio <= 1
+                kinds = []
+                for other in others.values():
+                    o = measure(generate(other, label, frames=150, steps=steps).motion, base, ground=ground)
+                    kinds.append((o.skating, o.frames_below))
+                worst = max(k[0] for k in kinds)
+                feet = all(b == 0 for _, b in kinds) and worst <= 0.25
+                ok &= checks and feet
+                score.append(dy.residual_mean_bw / allowance[label])
+                rows.append(["raw (`--contacts off`)" if change is None else name_of(change, issue22), label,
+                             f"{moved:.2f}", f"{dy.residual_mean_bw:.3f}", f"{dy.residual_torque_mean_bwh:.3f}", f"{r.com_residual:.3f}",
+                             r.frames_below, f"{r.skating:.3f}", f"{r.limit_excess:.2f}", f"{r.step_ratio:.2f}",
+                             "met" if checks else "NOT met",
+                             f"{worst:.3f}, {sum(b for _, b in kinds)} below" + ("" if feet or change is None else " (NOT met)")])  # fmt: skip
+        if solver is not None:
+            solved.append((float(np.mean(score)), name_of(change, issue22), ok))
+        elif change is not None and ok:
             scored.append((float(np.mean(score)), name_of(change, issue22)))
         print(rows[-2], rows[-1], flush=True)
     best = min(scored)
+    mine = next((x for x in scored if x[1] == name_of(DEFAULTS, issue22)), None)
     body_text = "\n\n".join([
         "## Choosing the constraints' root weight by the dynamics",
         f"`benchmarks/tune_constraints.py`, {today()}, {machine()}; load average {load0:.1f} at the start; whole run "
@@ -141,7 +183,17 @@ def main() -> None:
         "weight of the kinematic terms did, at a little more change (its column); at the higher weights it moved the dmp "
         "kinds' swinging feet along the floor, which the `skim` term (the swing foot near the floor moves "
         "slowly or rises) holds at the weights its rows show. The defaults: "
-        f"balance={ConstraintWeights().balance:g}, skim={ConstraintWeights().skim:g}.",
+        f"balance={ConstraintWeights().balance:g}, skim={ConstraintWeights().skim:g}"
+        + (f" ({mine[0]:.2f}: within {TIE:g} of the lowest, where the table's settings differ by no more than the "
+           "solver's stopping point moves them (the last rows), the lowest balance weight)" if mine and mine[0] - best[0] <= TIE
+           else f" ({mine[0]:.2f}: NOT within {TIE:g} of the lowest)" if mine else " (NOT among the rows meeting every check)")
+        + ".",
+        "The solver's units (the last rows: the defaults' weights, L-BFGS from the identity in each unit; its "
+        "150 iterations stop short of the optimum, so the units change where it stops): root residual over its "
+        "allowance, walk and run averaged, "
+        + "; ".join(f"{name.split(': ', 1)[1]} {score:.2f}" + ("" if ok else " (a check not met)") for score, name, ok in solved)
+        + f"; the defaults' row (root in {constraints.ROOT_SCALE:g} m, residual in {constraints.RESIDUAL_SCALE:g} "
+        f"spreads) is the one with {name_of(DEFAULTS, issue22)} above.",
     ])  # fmt: skip
     print(body_text)
     if not args.no_write:

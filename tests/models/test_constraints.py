@@ -259,3 +259,18 @@ def test_the_skimming_ramp_is_continuously_differentiable_through_the_floor_and_
         left = (closeness(edge)[0] - closeness(edge - 1e-6)[0]) / 1e-6
         right = (closeness(edge + 1e-6)[0] - closeness(edge)[0]) / 1e-6
         assert abs(left) < 1e-3 / CLEARANCE and abs(right) < 1e-3 / CLEARANCE
+
+
+def test_the_solver_moves_each_unknown_in_units_of_its_typical_size(model):
+    """The latent path in its spread, the root in ROOT_SCALE metres, the residual in RESIDUAL_SCALE training spreads."""
+    from mocapdmp.models.constraints import RESIDUAL_SCALE, ROOT_SCALE
+
+    scene = _scene(model, frames=24)
+    base = model.grounding.baseline
+    problem = build_problem(model, scene, base)
+    T, K = scene.z0.shape
+    mcols = [model.channels.index(c) for c in modelled_channels(model)]
+    z, d, e = np.split(problem.scale, [T * K, T * K + 3 * T])
+    np.testing.assert_allclose(z, np.sqrt(np.var(scene.z0) + 1e-9))
+    np.testing.assert_allclose(d * base.metres_per_unit, ROOT_SCALE)
+    np.testing.assert_allclose(e.reshape(T, -1), np.broadcast_to(RESIDUAL_SCALE * model.normaliser[1][mcols], (T, len(mcols))))

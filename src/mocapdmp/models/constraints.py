@@ -95,6 +95,18 @@ SLIDE_TOLERANCE = 0.1
 feet roll at about this at 30 fps: heel, ball and toe do not all hold still at once)."""
 REST_BAND = 0.02
 """Metres a planted foot point may sit above its rest height (a stance foot rolls: heel, then ball, then toe)."""
+ROOT_SCALE = 0.1
+"""Metres: the root correction's typical size, the unit :func:`solve` moves it in."""
+RESIDUAL_SCALE = 3.0
+"""The joint-space residual's typical size in each channel's training spread, the unit :func:`solve` moves it in.
+
+L-BFGS starts from the identity: unknowns in units of their typical size
+(the latent path in its spread, the root in 10 cm, the residual in three
+spreads) make that a good start. In skeleton units (centimetres on Bandai,
+a tenth of an inch on CMU) 150 iterations left a Bandai walk's planted feet
+sliding at 0.6 m/s (1000 iterations: 0.16) and halved the tuning trials'
+walk root residual less (docs/benchmarks.md, tune_constraints).
+"""
 CLEARANCE = 0.04
 """Metres: a foot point that is not planted and lower than this over the floor is skimming it when it moves
 (the cost of its horizontal step grows as it gets lower)."""
@@ -216,6 +228,9 @@ class Problem:
     """``channels(theta)``: the modelled channels (T, C) at ``theta`` (fixed entries as they are)."""
     root: Callable[[np.ndarray], np.ndarray]
     """``root(theta)``: the root's correction (T, 3) along the axes ``travel_axes`` names (across, up, along)."""
+    scale: np.ndarray
+    """Each unknown's typical size (:func:`solve` moves ``theta / scale``): the latent path's spread, a
+    :data:`ROOT_SCALE` of root, :data:`RESIDUAL_SCALE` of each channel's training spread."""
 
 
 def modelled_channels(model: Model) -> list[str]:
@@ -462,14 +477,21 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         return split(theta)[1] * free_root
 
     x0 = np.concatenate([Z0.ravel(), np.zeros(n_d + T * C)])
-    return Problem(objective=objective, x0=x0, channels=channels, root=root)
+    scale = np.concatenate([np.full(n_z, np.sqrt(sz)), np.full(n_d, ROOT_SCALE / mpu), np.tile(RESIDUAL_SCALE * std, T)])
+    return Problem(objective=objective, x0=x0, channels=channels, root=root, scale=scale)
 
 
 def solve(model: Model, scene: Scene, baseline: Baseline, weights: ConstraintWeights = ConstraintWeights(),
           iterations: int = 150) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """The constrained modelled channels (T, C) and root correction (T, 3) of ``scene``."""
     problem = build_problem(model, scene, baseline, weights)
-    theta = minimise(problem.objective, problem.x0, iterations)
+    x0, S = problem.x0, problem.scale
+
+    def scaled(u: np.ndarray) -> tuple[float, np.ndarray]:
+        loss, grad = problem.objective(x0 + S * u)
+        return loss, grad * S
+
+    theta = x0 + S * minimise(scaled, np.zeros_like(x0), iterations)
     return problem.channels(theta), problem.root(theta)
 
 
