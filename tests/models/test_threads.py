@@ -119,3 +119,24 @@ def test_train_cli_takes_threads(cmu35, tmp_path):
     assert load_model(out).config.threads == 1
     r = run(*args, "--threads", 0, "--out", tmp_path / "n.h5")
     assert r.exit_code == 2 and "--threads" in r.stderr
+
+
+def test_the_l_bfgs_solvers_run_on_one_blas_thread_and_restore_the_setting():
+    """minimise (constraints, goal poses, latent): one BLAS thread inside the objective, the previous count after."""
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from mocapdmp.models.minimise import minimise
+
+    seen = []
+
+    def objective(x):
+        seen.append(blas_threads())
+        return float(np.sum((x - 1.0) ** 2)), 2.0 * (x - 1.0)
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        outside = blas_threads()
+        x = minimise(objective, np.zeros(3), 20)
+        assert blas_threads() == outside
+    np.testing.assert_allclose(x, 1.0, atol=1e-6)
+    assert seen and all(s <= {1} for s in seen)

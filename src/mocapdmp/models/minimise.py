@@ -1,8 +1,9 @@
-"""L-BFGS over numpy vectors, for the solvers that optimise through a decoder (goal poses, ``latent``).
+"""L-BFGS over numpy vectors, for the solvers that optimise through a decoder (goal poses, ``latent``, constraints).
 
-Both minimise small smooth losses whose gradients come from
+They minimise small smooth losses whose gradients come from
 :meth:`~mocapdmp.models.model.Model.decode_vjp`; they run on scipy's
-L-BFGS-B in float64, so neither imports torch.
+L-BFGS-B in float64, so none imports torch, and on one BLAS thread
+(:func:`mocapdmp.core.blas.one_blas_thread`: their matrices are small).
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+
+from ..core.blas import one_blas_thread
 
 
 def minimise(
@@ -26,10 +29,11 @@ def minimise(
     """
     from scipy.optimize import minimize
 
-    res = minimize(
-        objective, x0, jac=True, method="L-BFGS-B",
-        options={"maxiter": int(iterations), "maxfun": int(iterations * 5 // 4) + 1, "ftol": ftol, "gtol": gtol},
-    )  # fmt: skip
+    with one_blas_thread():
+        res = minimize(
+            objective, x0, jac=True, method="L-BFGS-B",
+            options={"maxiter": int(iterations), "maxfun": int(iterations * 5 // 4) + 1, "ftol": ftol, "gtol": gtol},
+        )  # fmt: skip
     return np.asarray(res.x, dtype=np.float64)
 
 

@@ -36,12 +36,12 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ..core.blas import one_blas_thread
 from ..core.channels import resolve_channels
 from ..core.errors import ConfigError, DataError
 from ..core.motion import Motion
@@ -52,21 +52,6 @@ from .missing import ReconstructResult, check_channels, declare, scored_result
 
 ON_BAD = ("skip", "stop")
 """What :func:`stream_frames` does with a malformed line."""
-
-_CONTROLLER: Any = None
-
-
-@contextmanager
-def one_blas_thread() -> Iterator[None]:
-    """Run the block with one BLAS thread: a frame's matrices are small, and threads only wait on each other."""
-    global _CONTROLLER
-    if _CONTROLLER is None:  # finding the BLAS libraries takes a while: once per process
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER = ThreadpoolController()
-    with _CONTROLLER.limit(limits=1, user_api="blas"):
-        yield
-
 
 def reconstruct_online(
     model: Model,
