@@ -250,9 +250,14 @@ def _max_steps(model: Model, baseline: Baseline, fps: float) -> np.ndarray:
 
     ASF: the baseline's largest step of each judged channel (at its frame
     rate, scaled to ``fps``) plus :data:`STEP_SLACK`; BVH's coded channels:
-    the 99.9th percentile of the training frames' steps (their frames are
-    the demonstrations end to end: the few steps across a boundary are not
-    steps) plus the slack; infinite where unknown.
+    of the training frames' steps, the largest once as many are left out as
+    there are boundaries between demonstrations (the frames are the
+    demonstrations end to end, and a step across a boundary is not a step:
+    at most that many steps can be larger than the largest real one, so
+    this is at most it), plus the slack; infinite where unknown. (A 99.9th
+    percentile let the boundaries in: 17 boundaries in 3,371 steps of a
+    Bandai model allowed the neck 13.9 degrees a frame where the trials
+    move it 5.5 at most.)
     """
     C = len(model.channels)
     out = np.full(C, np.inf)
@@ -266,7 +271,10 @@ def _max_steps(model: Model, baseline: Baseline, fps: float) -> np.ndarray:
     elif model.training_frames is not None:
         steps = np.abs(np.diff(np.asarray(model.training_frames), axis=0))
         coded = [j for j, c in enumerate(model.channels) if c.rsplit(".", 1)[-1] in ("vx", "vy", "vz")]
-        out[coded] = np.percentile(steps[:, coded], 99.9, axis=0) * model.fps / fps + STEP_SLACK
+        boundaries = max(sum(max(len(model.movement(label).names), 1) for label in model.labels) - 1, 0)
+        if boundaries < len(steps):
+            kept = np.sort(steps[:, coded], axis=0)[len(steps) - 1 - boundaries]
+            out[coded] = kept * model.fps / fps + STEP_SLACK
     return out
 
 
