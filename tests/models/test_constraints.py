@@ -273,4 +273,31 @@ def test_the_solver_moves_each_unknown_in_units_of_its_typical_size(model):
     z, d, e = np.split(problem.scale, [T * K, T * K + 3 * T])
     np.testing.assert_allclose(z, np.sqrt(np.var(scene.z0) + 1e-9))
     np.testing.assert_allclose(d * base.metres_per_unit, ROOT_SCALE)
-    np.testing.assert_allclose(e.reshape(T, -1), np.broadcast_to(RESIDUAL_SCALE * model.normaliser[1][mcols], (T, len(mcols))))
+    spread = RESIDUAL_SCALE * model.normaliser[1][mcols]
+    np.testing.assert_allclose(e.reshape(T, -1), np.broadcast_to(spread, (T, len(mcols))))
+
+
+def test_a_bvh_models_largest_steps_leave_the_boundaries_between_demonstrations_out():
+    """Two demonstrations end to end, a large jump where they meet: the bound is the largest real step (plus the
+    slack), never the jump, and never above the largest real step."""
+    from types import SimpleNamespace
+
+    from mocapdmp.models.constraints import STEP_SLACK, _max_steps
+
+    rng = np.random.default_rng(3)
+    a = np.cumsum(rng.uniform(-1.0, 1.0, size=(50, 3)), axis=0)
+    b = 90.0 + np.cumsum(rng.uniform(-2.0, 2.0, size=(40, 3)), axis=0)  # starts 90 degrees away
+    frames = np.concatenate([a, b])
+    movements = {"walk": SimpleNamespace(names=("a",)), "run": SimpleNamespace(names=("b",))}
+    model = SimpleNamespace(
+        channels=("J.vx", "J.vy", "J.vz"), coding=object(), training_frames=frames, fps=30.0,
+        labels=("walk", "run"), movement=movements.__getitem__,
+        skeleton=SimpleNamespace(units=SimpleNamespace(angle="deg")),
+    )  # fmt: skip
+    bound = _max_steps(model, None, 30.0) - STEP_SLACK
+    real = np.maximum(np.abs(np.diff(a, axis=0)).max(axis=0), np.abs(np.diff(b, axis=0)).max(axis=0))
+    assert np.all(bound <= real + 1e-12)
+    np.testing.assert_allclose(bound, np.sort(np.abs(np.diff(frames, axis=0)), axis=0)[-2])  # one boundary left out
+    assert np.all(bound < 30.0)  # the jump is about 90
+    # at 60 fps the same motion moves half as far per frame
+    np.testing.assert_allclose(_max_steps(model, None, 60.0) - STEP_SLACK, bound / 2)

@@ -35,7 +35,8 @@ term by term: stay near the model's free output ``X_0`` (in units of each
 channel's training spread ``sigma``); no foot point below the floor; a
 planted point at most :data:`REST_BAND` ``b`` above its rest height ``r`` (the training
 data's 5th percentile) and not sliding (``x^h`` its horizontal position), and a point
-that is not planted not skimming the floor (``n``: a smoothstep from 1 at the floor to 0 at :data:`CLEARANCE`, :func:`closeness`:
+that is not planted not skimming the floor (``n``: a smoothstep from 1 at
+the floor to 0 at :data:`CLEARANCE`, :func:`closeness`:
 a swinging foot close to the floor moves slowly or rises); the joint
 limits (ASF: the skeleton's limits widened by how far the training trials
 go beyond them; BVH, which has none: the training range of each coded
@@ -485,7 +486,8 @@ def build_problem(model: Model, scene: Scene, baseline: Baseline, weights: Const
         return split(theta)[1] * free_root
 
     x0 = np.concatenate([Z0.ravel(), np.zeros(n_d + T * C)])
-    scale = np.concatenate([np.full(n_z, np.sqrt(sz)), np.full(n_d, ROOT_SCALE / mpu), np.tile(RESIDUAL_SCALE * std, T)])
+    scale = np.concatenate([np.full(n_z, np.sqrt(sz)), np.full(n_d, ROOT_SCALE / mpu),
+                            np.tile(RESIDUAL_SCALE * std, T)])  # fmt: skip
     return Problem(objective=objective, x0=x0, channels=channels, root=root, scale=scale)
 
 
