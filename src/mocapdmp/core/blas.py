@@ -4,8 +4,10 @@ The solvers that run a trained model (the constraints' L-BFGS over a few
 hundred frames, the online filters' per-frame updates) multiply small
 matrices and solve batches of 6 x 6 systems. numpy's BLAS splits each such
 call over every core and its threads then wait on each other: on 2 busy
-cores a Bandai ``generate`` took 9.0 s on two threads and 4.7 s on one
-(docs/benchmarks.md, model commands, measures what the commands take now).
+cores a Bandai ``generate --cycles 4`` took 9.0 s wall on two threads and
+3.9 s on one, measured once when this was written; docs/benchmarks.md
+("Start-up of the commands that run a trained model") times the commands
+as they are.
 """
 
 from __future__ import annotations

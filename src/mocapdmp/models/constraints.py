@@ -103,10 +103,11 @@ RESIDUAL_SCALE = 3.0
 
 L-BFGS starts from the identity: unknowns in units of their typical size
 (the latent path in its spread, the root in 10 cm, the residual in three
-spreads) make that a good start. In skeleton units (centimetres on Bandai,
-a tenth of an inch on CMU) 150 iterations left a Bandai walk's planted feet
-sliding at 0.6 m/s (1000 iterations: 0.16) and halved the tuning trials'
-walk root residual less (docs/benchmarks.md, tune_constraints).
+spreads) make that a good start. In skeleton units (centimetres on Bandai)
+the 150 iterations stopped far from the optimum: the tuning trials' root
+residual over its allowance was 0.50 against 0.33 (docs/benchmarks.md,
+tune_constraints, the solver rows), and the Bandai walk of the physics
+section skated at 0.71 m/s against 0.19 (its earlier and current runs).
 """
 CLEARANCE = 0.04
 """Metres: a foot point that is not planted and lower than this over the floor is skimming it when it moves
@@ -134,7 +135,9 @@ class ConstraintWeights:
     the root residual of the tuning walk and run and more; at ``skim`` 1 the
     per-channel DMP kinds' swinging feet, pushed to balance the body, skimmed
     the floor at up to 0.28 m/s, and with the skimming term's smooth ramp
-    (:func:`closeness`) at 3 still 0.26 m/s; 10 holds them.
+    (:func:`closeness`) at 3 still 0.26 m/s, so 10 was chosen; since the
+    solver moves its unknowns in their own units (:data:`ROOT_SCALE`), 3
+    and 10 both keep the dmp kinds' feet and score alike (its rows).
     """
 
     data: float = 1.0
@@ -256,9 +259,9 @@ def _max_steps(model: Model, baseline: Baseline, fps: float) -> np.ndarray:
     demonstrations end to end, and a step across a boundary is not a step:
     at most that many steps can be larger than the largest real one, so
     this is at most it), plus the slack; infinite where unknown. (A 99.9th
-    percentile let the boundaries in: 17 boundaries in 3,371 steps of a
-    Bandai model allowed the neck 13.9 degrees a frame where the trials
-    move it 5.5 at most.)
+    percentile let the boundaries in: on the physics section's Bandai model,
+    17 boundaries in 3,371 steps, it allowed the neck 13.9 degrees a frame
+    where the trials move it 5.5 at most.)
     """
     C = len(model.channels)
     out = np.full(C, np.inf)
